@@ -1,14 +1,16 @@
 //! The acceleration structure: an obvhs compressed wide BVH (CWBVH, Ylitie et al.
 //! 2017) over every primitive, spheres and triangles alike.
 //!
-//! obvhs decides which leaves a ray reaches; snell's own code intersects the
+//! obvhs decides which leaves a ray reaches (its `traverse!` loop, which snell runs
+//! itself so that it can count node visits and primitive tests); snell's own code intersects the
 //! primitives in them (the watertight triangle test, the analytic sphere). obvhs's
 //! node test is a plain slab test on quantised boxes, so each primitive's box is padded
 //! by a margin proportional to the scene's size before the build: a ray that grazes a
 //! primitive's box can not be rounded out of it.
 
 use crate::geometry::{Geometry, Primitive, Ray, SurfaceHit, TriangleHit, WoopRay};
-use glam::Vec3A;
+use crate::stats::RayCounts;
+use glam::{UVec2, Vec3A};
 use obvhs::aabb::Aabb;
 use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::build_cwbvh;
@@ -88,57 +90,92 @@ impl Accel {
 
     /// The nearest surface in `(0, tmax)`.
     pub fn closest_hit(&self, ray: &Ray, tmax: f32) -> Option<SurfaceHit> {
+        self.closest_hit_counted(ray, tmax, &mut RayCounts::default())
+    }
+
+    /// [`Accel::closest_hit`], adding the node visits and primitive tests to `counts`.
+    pub fn closest_hit_counted(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<SurfaceHit> {
         let bvh = self.bvh.as_ref()?;
         let woop = WoopRay::new(ray);
         let mut best: Option<(usize, f32, [f32; 3])> = None;
-        let mut hit = obvhs::ray::RayHit::none();
-        let bray = bvh_ray(ray, tmax);
-        bvh.ray_traverse(bray, &mut hit, |r, id| match &self.prims[id] {
-            Primitive::Triangle(tri) => match tri.intersect(&woop, r.tmax) {
-                Some(h) => {
-                    best = Some((id, h.t, h.b));
-                    h.t
-                }
-                None => f32::INFINITY,
+        let mut bray = bvh_ray(ray, tmax);
+        let mut state = bvh.new_traversal(bray.direction);
+        let (mut nodes, mut tests) = (0u64, 0u64);
+        let mut node;
+        obvhs::traverse!(
+            bvh,
+            node,
+            state,
+            {
+                nodes += 1;
+                node.intersect_ray(&bray, state.oct_inv4)
             },
-            Primitive::Sphere(s) => match s.intersect(ray, r.tmax) {
-                Some(t) => {
-                    best = Some((id, t, [0.0; 3]));
-                    t
+            {
+                let id = state.primitive_id as usize;
+                tests += 1;
+                let found = match &self.prims[id] {
+                    Primitive::Triangle(tri) => tri.intersect(&woop, bray.tmax).map(|h| (h.t, h.b)),
+                    Primitive::Sphere(s) => s.intersect(ray, bray.tmax).map(|t| (t, [0.0; 3])),
+                    Primitive::Cone(c) => c.intersect(ray, bray.tmax).map(|t| (t, [0.0; 3])),
+                };
+                if let Some((t, b)) = found {
+                    best = Some((id, t, b));
+                    bray.tmax = t;
                 }
-                None => f32::INFINITY,
-            },
-        });
+            }
+        );
+        counts.node_visits += nodes;
+        counts.prim_tests += tests;
         let (id, t, b) = best?;
         Some(match &self.prims[id] {
             Primitive::Triangle(tri) => tri.surface(&TriangleHit { t, b }, &self.normals),
             Primitive::Sphere(s) => s.surface(ray, t),
+            Primitive::Cone(c) => c.surface(ray, t),
         })
     }
 
     /// Walk every surface crossing in `(0, tmax)` in no particular order, calling
     /// `visit` with the crossed primitive's material, until it says stop. Returns
     /// true when the walk reached `tmax` without being stopped.
-    pub fn shadow(&self, ray: &Ray, tmax: f32, mut visit: impl FnMut(u32) -> Crossing) -> bool {
+    pub fn shadow(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts, mut visit: impl FnMut(u32) -> Crossing) -> bool {
         let Some(bvh) = self.bvh.as_ref() else {
             return true;
         };
         let woop = WoopRay::new(ray);
         let bray = bvh_ray(ray, tmax);
-        bvh.ray_traverse_miss(bray, |_, id| {
-            let prim = &self.prims[id];
-            let crossings = match prim {
-                Primitive::Triangle(tri) => [tri.intersect(&woop, tmax).map(|h| h.t), None],
-                Primitive::Sphere(s) => s.crossings(ray, tmax),
-            };
-            // Returning a distance below tmax ends obvhs's traversal.
-            for t in crossings.into_iter().flatten() {
-                if let Crossing::Stop = visit(prim.material()) {
-                    return t;
+        let mut state = bvh.new_traversal(bray.direction);
+        let (mut nodes, mut tests) = (0u64, 0u64);
+        let mut reached = true;
+        let mut node;
+        'walk: {
+            obvhs::traverse!(
+                bvh,
+                node,
+                state,
+                {
+                    nodes += 1;
+                    node.intersect_ray(&bray, state.oct_inv4)
+                },
+                {
+                    let prim = &self.prims[state.primitive_id as usize];
+                    tests += 1;
+                    let crossings = match prim {
+                        Primitive::Triangle(tri) => [tri.intersect(&woop, tmax).map(|h| h.t), None],
+                        Primitive::Sphere(s) => s.crossings(ray, tmax),
+                        Primitive::Cone(c) => c.crossings(ray, tmax),
+                    };
+                    for _ in crossings.into_iter().flatten() {
+                        if let Crossing::Stop = visit(prim.material()) {
+                            reached = false;
+                            break 'walk;
+                        }
+                    }
                 }
-            }
-            f32::INFINITY
-        })
+            );
+        }
+        counts.node_visits += nodes;
+        counts.prim_tests += tests;
+        reached
     }
 }
 

@@ -17,6 +17,7 @@ use crate::optics::{fresnel_dielectric, reflect, refract};
 use crate::scene::{Incident, Material, Scene, ShadingMode};
 use crate::settings::RenderSettings;
 use crate::spectrum::{SampledSpectrum, Wavelengths};
+pub use crate::stats::RayCounts;
 use glam::Vec3A;
 use std::f32::consts::PI;
 
@@ -26,33 +27,6 @@ const SHADOW_EPSILON: f32 = 1e-4;
 
 /// False only in the benchmark build that measures what dispersion support costs.
 const DISPERSION: bool = !cfg!(feature = "bench-no-dispersion");
-
-/// Rays traced, by kind; summed over threads at the end of a render.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct RayCounts {
-    pub camera: u64,
-    pub reflection: u64,
-    pub refraction: u64,
-    pub shadow: u64,
-    /// Packets split into single wavelengths at a dispersive interface.
-    pub splits: u64,
-}
-
-impl RayCounts {
-    pub fn total(&self) -> u64 {
-        self.camera + self.reflection + self.refraction + self.shadow
-    }
-}
-
-impl std::ops::AddAssign for RayCounts {
-    fn add_assign(&mut self, o: RayCounts) {
-        self.camera += o.camera;
-        self.reflection += o.reflection;
-        self.refraction += o.refraction;
-        self.shadow += o.shadow;
-        self.splits += o.splits;
-    }
-}
 
 /// Evaluates the recursion for one scene and one set of settings.
 pub struct Integrator<'a> {
@@ -87,9 +61,12 @@ impl<'a> Integrator<'a> {
     pub fn camera_ray(&self, ray: &Ray, wl: &Wavelengths, counts: &mut RayCounts) -> (SampledSpectrum, bool) {
         counts.camera += 1;
         let beta = SampledSpectrum::from_fn(|i| if i < wl.n { 1.0 } else { 0.0 });
-        match self.scene.accel.closest_hit(ray, f32::INFINITY) {
+        match self.scene.accel.closest_hit_counted(ray, f32::INFINITY, counts) {
             None => (self.scene.background.sample(wl), false),
-            Some(hit) => (self.shade(ray, &hit, 1, &beta, wl, counts), true),
+            Some(hit) => {
+                counts.camera_hits += 1;
+                (self.shade(ray, &hit, 1, &beta, wl, counts), true)
+            }
         }
     }
 
@@ -101,7 +78,7 @@ impl<'a> Integrator<'a> {
         wl: &Wavelengths,
         counts: &mut RayCounts,
     ) -> SampledSpectrum {
-        match self.scene.accel.closest_hit(ray, f32::INFINITY) {
+        match self.scene.accel.closest_hit_counted(ray, f32::INFINITY, counts) {
             None => self.scene.background.sample(wl),
             Some(hit) => self.shade(ray, &hit, depth, beta, wl, counts),
         }
@@ -124,9 +101,11 @@ impl<'a> Integrator<'a> {
         counts: &mut RayCounts,
     ) -> SampledSpectrum {
         let m = &self.scene.materials[hit.material as usize];
-        // Orient the normals toward the incoming ray
-        let entering = ray.d.dot(hit.ng) < 0.0;
-        let (ng, ns) = if entering { (hit.ng, hit.ns) } else { (-hit.ng, -hit.ns) };
+        // Orient the normals toward the incoming ray. A two-sided surface is seen from
+        // outside from either side.
+        let front = ray.d.dot(hit.ng) < 0.0;
+        let entering = front || m.two_sided;
+        let (ng, ns) = if front { (hit.ng, hit.ns) } else { (-hit.ng, -hit.ns) };
         let at = Local {
             hit,
             d: ray.d,
@@ -251,7 +230,7 @@ impl<'a> Integrator<'a> {
         };
         let mut s = SampledSpectrum::splat(1.0);
         let materials = &self.scene.materials;
-        let reached = self.scene.accel.shadow(&Ray::new(origin, inc.wi), tmax, |mat| {
+        let reached = self.scene.accel.shadow(&Ray::new(origin, inc.wi), tmax, counts, |mat| {
             let m = &materials[mat as usize];
             if m.is_opaque() {
                 return crate::accel::Crossing::Stop;

@@ -23,3 +23,4 @@ pub mod sampler;
 pub mod scene;
 pub mod settings;
 pub mod spectrum;
+pub mod stats;

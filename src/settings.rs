@@ -11,6 +11,8 @@ pub const DEFAULT_WAVELENGTHS: usize = 32;
 /// Default packet size for scenes with a dispersive material: refraction there traces
 /// one ray per wavelength, so cost grows with the packet and 16 measured best.
 pub const DEFAULT_WAVELENGTHS_DISPERSIVE: usize = 16;
+/// The SPD's maximum tree depth, the eye ray being depth 1.
+pub const SPD_DEPTH: u32 = 5;
 /// Default wavelength sampling; see docs/spectral-sampling.md.
 pub const DEFAULT_SAMPLING: WavelengthSampling = WavelengthSampling::Stratified;
 
@@ -26,6 +28,18 @@ pub struct RenderSettings {
     pub cutoff: f32,
     pub seed: u64,
     pub mode: ShadingMode,
+    pub pixel_sampling: PixelSampling,
+}
+
+/// Where in each pixel the camera rays go.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PixelSampling {
+    /// `spp` stratified, jittered samples inside each pixel.
+    #[default]
+    Jittered,
+    /// The SPD's procedure: one ray through every pixel corner, each pixel the mean
+    /// of its four corners.
+    Corners,
 }
 
 /// Settings as asked for, each optional: a command line, say.
@@ -40,6 +54,8 @@ pub struct Overrides {
     pub cutoff: Option<f64>,
     pub seed: Option<u64>,
     pub mode: Option<ShadingMode>,
+    /// Follow the SPD procedure: corner rays, depth 5, no adaptive cutoff.
+    pub spd: bool,
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -50,6 +66,8 @@ pub enum SettingsError {
     TooManyWavelengths(u32),
     #[error("--cutoff must be a finite number at least 0, got {0}")]
     BadCutoff(f64),
+    #[error("--spd traces one ray per pixel corner; it takes no --spp")]
+    SpdSpp,
     #[error("the image would have {0} pixels; at most 2^31 are supported")]
     TooLarge(u64),
 }
@@ -74,7 +92,10 @@ impl RenderSettings {
         if width as u64 * height as u64 > 1 << 31 {
             return Err(SettingsError::TooLarge(width as u64 * height as u64));
         }
-        let spp = o.spp.or(defaults.spp).unwrap_or(1);
+        if o.spd && o.spp.is_some_and(|s| s != 1) {
+            return Err(SettingsError::SpdSpp);
+        }
+        let spp = if o.spd { 1 } else { o.spp.or(defaults.spp).unwrap_or(1) };
         at_least("--spp", 1, spp as u64)?;
         let wavelengths = o.wavelengths.or(defaults.wavelengths).unwrap_or(if dispersive {
             DEFAULT_WAVELENGTHS_DISPERSIVE
@@ -85,9 +106,15 @@ impl RenderSettings {
         if wavelengths as usize > MAX_WAVELENGTHS {
             return Err(SettingsError::TooManyWavelengths(wavelengths));
         }
-        let max_depth = o.max_depth.or(defaults.max_depth).unwrap_or(5);
+        let max_depth = o
+            .max_depth
+            .or(if o.spd { Some(SPD_DEPTH) } else { defaults.max_depth })
+            .unwrap_or(5);
         at_least("--max-depth", 1, max_depth as u64)?;
-        let cutoff = o.cutoff.or(defaults.cutoff.map(|c| c.0)).unwrap_or(1e-4);
+        let cutoff = o
+            .cutoff
+            .or(if o.spd { Some(0.0) } else { defaults.cutoff.map(|c| c.0) })
+            .unwrap_or(1e-4);
         if !(cutoff.is_finite() && cutoff >= 0.0) {
             return Err(SettingsError::BadCutoff(cutoff));
         }
@@ -100,7 +127,12 @@ impl RenderSettings {
             max_depth,
             cutoff: cutoff as f32,
             seed: o.seed.or(defaults.seed).unwrap_or(0),
-            mode: o.mode.unwrap_or(scene.mode),
+            mode: o.mode.unwrap_or(if o.spd { ShadingMode::Classic } else { scene.mode }),
+            pixel_sampling: if o.spd {
+                PixelSampling::Corners
+            } else {
+                PixelSampling::Jittered
+            },
         })
     }
 }

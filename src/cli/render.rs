@@ -1,11 +1,12 @@
 //! `snell render`: one scene to one EXR.
 
 use crate::colour::ColourSpace;
-use crate::output::{ExrWriter, FilmJsonWriter, ImageInfo, ImageWriter, PngWriter};
+use crate::output::{ExrWriter, FilmJsonWriter, ImageInfo, ImageWriter, OutputError, PngWriter, write_atomically};
 use crate::render::render;
 use crate::scene::{Scene, ShadingMode};
 use crate::settings::{Overrides, RenderSettings};
 use crate::spectrum::WavelengthSampling;
+use crate::stats::Report;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -58,6 +59,17 @@ pub struct RenderArgs {
     /// Also write every pixel's XYZ and RGBA as JSON here (for tests and debugging).
     #[arg(long, value_name = "OUT.json")]
     pub film_json: Option<PathBuf>,
+    /// Follow the SPD procedure: one ray per pixel corner averaged into pixels,
+    /// depth 5, no adaptive cutoff, classic shading.
+    #[arg(long, conflicts_with = "spp")]
+    pub spd: bool,
+    /// Print SPD-style statistics on stderr: rays by kind, primitive tests, BVH node
+    /// visits, and the input, setup and trace times.
+    #[arg(long)]
+    pub stats: bool,
+    /// Write the same statistics as JSON here.
+    #[arg(long, value_name = "OUT.json")]
+    pub stats_json: Option<PathBuf>,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -94,9 +106,15 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         cutoff: args.cutoff,
         seed: args.seed,
         mode: args.mode,
+        spd: args.spd,
     };
     let settings = RenderSettings::for_scene(&overrides, &scene)?;
     let preprocess = pre_start.elapsed();
+    if !args.quiet {
+        for w in &scene.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
 
     // Trace, on the requested number of threads
     let mut pool = rayon::ThreadPoolBuilder::new();
@@ -129,6 +147,31 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
             "warning: {} samples were NaN or infinite and were dropped; the first is pixel ({x}, {y}) sample {s}",
             rendered.nonfinite
         );
+    }
+    let report = Report {
+        scene: scene.name.clone(),
+        width: settings.width,
+        height: settings.height,
+        primitives: scene.accel.primitive_count(),
+        lights: scene.lights.len(),
+        counts: rendered.counts,
+        input_seconds: scene.times.input.as_secs_f64(),
+        setup_seconds: scene.times.setup.as_secs_f64(),
+        trace_seconds: rendered.trace_time.as_secs_f64(),
+        total_seconds: (scene.times.input + scene.times.setup + rendered.trace_time).as_secs_f64(),
+        rays_per_second: rendered.counts.total() as f64 / rendered.trace_time.as_secs_f64().max(1e-9),
+    };
+    if let Some(path) = &args.stats_json {
+        let text = serde_json::to_string_pretty(&report)? + "\n";
+        write_atomically(path, |tmp| {
+            std::fs::write(tmp, &text).map_err(|source| OutputError::Io {
+                path: path.clone(),
+                source,
+            })
+        })?;
+    }
+    if args.stats {
+        eprintln!("{report}");
     }
     if !args.quiet {
         let c = &rendered.counts;

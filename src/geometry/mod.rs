@@ -5,12 +5,16 @@
 //! own file. Scene-level shapes (quads, OBJ meshes) are lowered into these primitives
 //! when the scene is loaded (see `scene::build`).
 
+mod cone;
 mod mesh;
+mod polygon;
 mod sphere;
 mod transform;
 mod triangle;
 
+pub use cone::Cone;
 pub use mesh::{MeshData, load_obj};
+pub use polygon::triangulate;
 pub use sphere::Sphere;
 pub use transform::Transform;
 pub use triangle::{Triangle, TriangleHit, WoopRay};
@@ -56,6 +60,8 @@ pub struct SurfaceHit {
 pub enum Primitive {
     Sphere(Sphere),
     Triangle(Triangle),
+    /// Boxed: cones are rare and larger than the other two.
+    Cone(Box<Cone>),
 }
 
 impl Primitive {
@@ -63,6 +69,7 @@ impl Primitive {
         match self {
             Primitive::Sphere(s) => s.material,
             Primitive::Triangle(t) => t.material,
+            Primitive::Cone(c) => c.material,
         }
     }
 
@@ -70,6 +77,7 @@ impl Primitive {
         match self {
             Primitive::Sphere(s) => s.bounds(),
             Primitive::Triangle(t) => t.bounds(),
+            Primitive::Cone(c) => c.bounds(),
         }
     }
 }

@@ -16,6 +16,9 @@ pub struct Sphere {
     pub center: Vec3A,
     pub radius: f32,
     pub material: u32,
+    /// Only the inside is visible: the crossing where a ray enters is ignored (an
+    /// NFF sphere with a negative radius).
+    pub inside_only: bool,
     /// Object-to-world map when the sphere is not a plain sphere in world space.
     pub transform: Option<Box<Transform>>,
 }
@@ -29,6 +32,7 @@ impl Sphere {
                 center,
                 radius,
                 material,
+                inside_only: false,
                 transform: None,
             };
         }
@@ -37,6 +41,7 @@ impl Sphere {
                 center: transform.point(center),
                 radius: radius * s,
                 material,
+                inside_only: false,
                 transform: None,
             };
         }
@@ -44,7 +49,16 @@ impl Sphere {
             center,
             radius,
             material,
+            inside_only: false,
             transform: Some(Box::new(*transform)),
+        }
+    }
+
+    /// The same sphere, visible only from inside.
+    pub fn inside_only(self) -> Sphere {
+        Sphere {
+            inside_only: true,
+            ..self
         }
     }
 
@@ -94,7 +108,11 @@ impl Sphere {
                     let t = t * scale;
                     (t > 0.0 && t < tmax).then_some(t)
                 };
-                [ok(t0), ok(t1)]
+                if self.inside_only {
+                    [ok(t1), None]
+                } else {
+                    [ok(t0), ok(t1)]
+                }
             }
         }
     }

@@ -113,7 +113,9 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
     };
 
     let ambient = Spectrum::sum(lights.iter().map(|l| &l.ambient));
+    let setup_start = std::time::Instant::now();
     let accel = Accel::build(geometry, position.abs().max_element());
+    let setup = setup_start.elapsed();
     let name = path
         .file_name()
         .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
@@ -128,6 +130,11 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
         accel,
         defaults: file.render,
         mode,
+        times: super::LoadTimes {
+            setup,
+            ..Default::default()
+        },
+        warnings: Vec::new(),
     })
 }
 
@@ -215,6 +222,7 @@ fn material(ctx: &Ctx, def: &MaterialDef) -> Result<Material, String> {
         exponent: def.exponent.map_or(1.0, |e| e.0) as f32,
         transmission: refl(&def.transmission, "transmission")?,
         ior: def.ior.as_ref().map_or(Ior::Constant(1.0), |i| i.0.clone()),
+        two_sided: false,
     })
 }
 

@@ -24,6 +24,9 @@ pub struct Material {
     pub exponent: f32,
     pub transmission: Spectrum,
     pub ior: Ior,
+    /// Both sides are fronts: a hit from behind is shaded as one from outside, with
+    /// the normal turned to the ray (NFF's opaque surfaces; SPD's teapot).
+    pub two_sided: bool,
 }
 
 impl Material {

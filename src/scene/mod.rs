@@ -8,6 +8,7 @@ mod error;
 pub mod file;
 mod light;
 mod material;
+mod nff;
 
 pub use build::{SpectrumKind, parse_spectrum};
 pub use camera::Camera;
@@ -19,6 +20,7 @@ pub use material::Material;
 use crate::accel::Accel;
 use crate::spectrum::Spectrum;
 use std::path::Path;
+use std::time::{Duration, Instant};
 
 /// The scene built into the binary, rendered by `snell` with no arguments.
 pub const DEFAULT_SCENE: &str = include_str!("../../data/scenes/room.toml");
@@ -37,22 +39,69 @@ pub struct Scene {
     /// Render settings the file asks for; command-line flags override them.
     pub defaults: RenderDef,
     pub mode: ShadingMode,
+    /// How long reading the file and building the BVH took.
+    pub times: LoadTimes,
+    /// What was read but left out (degenerate polygons, say), for the user to see.
+    pub warnings: Vec<String>,
+}
+
+/// The two parts of loading a scene, as the SPD reports them.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LoadTimes {
+    /// Reading and parsing the file, and lowering it into primitives.
+    pub input: Duration,
+    /// Building the acceleration structure.
+    pub setup: Duration,
+}
+
+/// The scene formats snell reads, told apart by the file's extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// snell's own TOML scenes (docs/scene-format.md).
+    Toml,
+    /// Eric Haines' Neutral File Format, as the SPD scenes are written.
+    Nff,
+}
+
+impl Format {
+    /// The format of `path` by its extension: `.nff` is NFF, anything else TOML.
+    pub fn of(path: &Path) -> Format {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("nff") => Format::Nff,
+            _ => Format::Toml,
+        }
+    }
 }
 
 impl Scene {
     /// Read and validate a scene file. Relative paths in it are relative to its folder.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let start = Instant::now();
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
             path: path.to_owned(),
             source,
         })?;
+        let read = start.elapsed();
         let base = path.parent().unwrap_or(Path::new("."));
-        Scene::parse(&text, path, base)
+        let mut scene = Scene::parse_format(&text, Format::of(path), path, base)?;
+        scene.times.input += read;
+        Ok(scene)
     }
 
-    /// Validate scene text; `path` names it in errors, `base` resolves relative paths.
+    /// Validate TOML scene text; `path` names it in errors, `base` resolves relative paths.
     pub fn parse(text: &str, path: &Path, base: &Path) -> Result<Scene, SceneError> {
-        build::build(text, path, base)
+        Scene::parse_format(text, Format::Toml, path, base)
+    }
+
+    /// Validate scene text in the given format.
+    pub fn parse_format(text: &str, format: Format, path: &Path, base: &Path) -> Result<Scene, SceneError> {
+        let start = Instant::now();
+        let mut scene = match format {
+            Format::Toml => build::build(text, path, base),
+            Format::Nff => nff::parse(text, path),
+        }?;
+        scene.times.input = start.elapsed().saturating_sub(scene.times.setup);
+        Ok(scene)
     }
 
     /// True when some material's index of refraction varies with wavelength.

@@ -1,0 +1,457 @@
+//! Eric Haines' Neutral File Format (NFF), the format of the Standard Procedural
+//! Databases. Every entity is read: `v` (viewpoint), `b` (background), `l` (light),
+//! `f` (material), `c` (cone or cylinder), `s` (sphere), `p` (polygon) and `pp`
+//! (polygonal patch), with `#` comments.
+//!
+//! How NFF maps onto snell (docs/scene-format.md, "NFF"):
+//! - `f r g b Kd Ks Shine T ior`: K_D = K_A = Kd·colour (as an RGB reflectance),
+//!   K_S = Ks (grey: highlights and mirror reflection), n = Shine, K_T = T, and a
+//!   constant index `ior`. Opaque surfaces (T = 0) are two-sided, so open meshes such
+//!   as the SPD teapot shade the same from both sides.
+//! - Lights are points with no falloff. Each has the SPD's intensity √L/(2L) for L
+//!   lights, times its colour (white by default); the ambient light is √L/(2L) too.
+//!   Colours of lights and the background scale CIE D65 of unit luminance.
+//! - `angle` spans the centres of the top and bottom pixel rows (Haines' wording),
+//!   so the image's edge-to-edge field of view is a little wider.
+//! - Negative sphere or cone radii make a surface visible only from inside.
+//! - Polygons and patches with more than 3 vertices are triangulated (concave ones
+//!   too); degenerate polygons, which have no area to show, are skipped and counted.
+
+use super::file::RenderDef;
+use super::{Camera, Falloff, Light, LightShape, LoadTimes, Location, Material, Scene, SceneError};
+use crate::accel::Accel;
+use crate::geometry::{Cone, Geometry, Primitive, Sphere, Transform, triangulate};
+use crate::ior::Ior;
+use crate::spectrum::{Spectrum, rgb_illuminant, rgb_reflectance};
+use glam::Vec3A;
+use std::path::Path;
+use std::time::Instant;
+
+/// One whitespace-separated word and where it starts.
+#[derive(Clone, Copy, Debug)]
+struct Token<'a> {
+    text: &'a str,
+    at: Location,
+}
+
+/// The words of an NFF file, comments removed.
+struct Tokens<'a> {
+    words: Vec<Token<'a>>,
+    next: usize,
+    path: &'a Path,
+    /// Where the file ends, for "the file ends inside …" errors.
+    end: Location,
+}
+
+fn split(text: &str) -> (Vec<Token<'_>>, Location) {
+    let mut words = Vec::new();
+    let mut line_no = 0;
+    for (i, line) in text.lines().enumerate() {
+        line_no = i + 1;
+        let line = line.split('#').next().unwrap_or("");
+        let mut rest = line;
+        while let Some(start) = rest.find(|c: char| !c.is_whitespace()) {
+            let word = &rest[start..];
+            let len = word.find(char::is_whitespace).unwrap_or(word.len());
+            let column = line[..line.len() - rest.len() + start].chars().count() + 1;
+            words.push(Token {
+                text: &word[..len],
+                at: Location { line: line_no, column },
+            });
+            rest = &word[len..];
+        }
+    }
+    let end = Location {
+        line: line_no.max(1),
+        column: text.lines().last().map_or(1, |l| l.chars().count() + 1),
+    };
+    (words, end)
+}
+
+impl<'a> Tokens<'a> {
+    fn error(&self, at: Location, message: impl Into<String>) -> SceneError {
+        SceneError::Syntax {
+            path: self.path.to_owned(),
+            at,
+            message: message.into(),
+        }
+    }
+
+    fn peek(&self) -> Option<Token<'a>> {
+        self.words.get(self.next).copied()
+    }
+
+    fn take(&mut self) -> Option<Token<'a>> {
+        let t = self.peek();
+        self.next += t.is_some() as usize;
+        t
+    }
+
+    /// The next word as a finite number; `what` names it in the error.
+    fn number(&mut self, what: &str) -> Result<f64, SceneError> {
+        match self.take() {
+            None => Err(self.error(self.end, format!("the file ends where {what} was expected"))),
+            Some(t) => match t.text.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                Ok(_) => Err(self.error(t.at, format!("{what} must be finite, found `{}`", t.text))),
+                Err(_) => Err(self.error(t.at, format!("expected {what}, found `{}`", t.text))),
+            },
+        }
+    }
+
+    fn vec3(&mut self, what: &str) -> Result<Vec3A, SceneError> {
+        let x = self.number(&format!("{what} (x)"))?;
+        let y = self.number(&format!("{what} (y)"))?;
+        let z = self.number(&format!("{what} (z)"))?;
+        Ok(Vec3A::new(x as f32, y as f32, z as f32))
+    }
+
+    fn rgb(&mut self, what: &str) -> Result<[f32; 3], SceneError> {
+        let r = self.number(&format!("{what} (red)"))?;
+        let g = self.number(&format!("{what} (green)"))?;
+        let b = self.number(&format!("{what} (blue)"))?;
+        Ok([r as f32, g as f32, b as f32])
+    }
+
+    /// A vertex count: a whole number of at least 3.
+    fn count(&mut self, what: &str) -> Result<usize, SceneError> {
+        let at = self.peek().map_or(self.end, |t| t.at);
+        let n = self.number(what)?;
+        if n.fract() != 0.0 || n < 3.0 || n > 1e7 {
+            return Err(self.error(at, format!("{what} must be a whole number from 3 up, found {n}")));
+        }
+        Ok(n as usize)
+    }
+
+    fn next_is_number(&self) -> bool {
+        self.peek().is_some_and(|t| t.text.parse::<f64>().is_ok())
+    }
+}
+
+/// The viewpoint as read, before it becomes a camera.
+#[derive(Default)]
+struct View {
+    from: Option<Vec3A>,
+    at: Option<Vec3A>,
+    up: Option<Vec3A>,
+    angle: Option<f64>,
+    resolution: Option<(u32, u32)>,
+}
+
+/// A material as NFF gives it.
+struct Surface {
+    rgb: [f32; 3],
+    kd: f32,
+    ks: f32,
+    shine: f32,
+    t: f32,
+    ior: f32,
+}
+
+/// A light as NFF gives it.
+struct PointLight {
+    position: Vec3A,
+    rgb: [f32; 3],
+}
+
+/// Parse an NFF file into a scene; `path` names it in errors.
+pub(super) fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
+    let (words, end) = split(text);
+    let mut tok = Tokens {
+        words,
+        next: 0,
+        path,
+        end,
+    };
+    let invalid = |at: Location, message: String| SceneError::Invalid {
+        path: path.to_owned(),
+        at,
+        message,
+    };
+
+    let mut view: Option<(View, Location)> = None;
+    let mut background = [0.0f32; 3];
+    let mut lights: Vec<PointLight> = Vec::new();
+    let mut surfaces: Vec<Surface> = Vec::new();
+    let mut geometry = Geometry::default();
+    let mut skipped = 0usize;
+    let mut polygon = Vec::new();
+
+    while let Some(t) = tok.take() {
+        match t.text {
+            "v" => {
+                if view.is_some() {
+                    return Err(tok.error(t.at, "a second viewpoint `v`; NFF has one"));
+                }
+                view = Some((read_view(&mut tok)?, t.at));
+            }
+            "b" => background = tok.rgb("the background colour")?,
+            "l" => {
+                let position = tok.vec3("the light position")?;
+                let rgb = if tok.next_is_number() {
+                    tok.rgb("the light colour")?
+                } else {
+                    [1.0; 3]
+                };
+                lights.push(PointLight { position, rgb });
+            }
+            "f" => {
+                if view.is_none() {
+                    return Err(tok.error(t.at, "a material `f` before the viewpoint `v`; NFF puts `v` first"));
+                }
+                let rgb = tok.rgb("the material colour")?;
+                let kd = tok.number("the material's Kd")? as f32;
+                let ks = tok.number("the material's Ks")? as f32;
+                let shine = tok.number("the material's Shine")? as f32;
+                let tr = tok.number("the material's T")? as f32;
+                let ior = tok.number("the material's ior")? as f32;
+                if rgb.iter().chain([kd, ks, tr].iter()).any(|v| *v < 0.0) || shine < 0.0 {
+                    return Err(invalid(
+                        t.at,
+                        "material colour, Kd, Ks, Shine and T must not be negative".into(),
+                    ));
+                }
+                if tr > 0.0 && ior <= 0.0 {
+                    return Err(invalid(
+                        t.at,
+                        format!("a transmitting material (T = {tr}) needs ior > 0, found {ior}"),
+                    ));
+                }
+                surfaces.push(Surface {
+                    rgb,
+                    kd,
+                    ks,
+                    shine,
+                    t: tr,
+                    ior,
+                });
+            }
+            "c" | "s" | "p" | "pp" => {
+                if surfaces.is_empty() {
+                    return Err(tok.error(t.at, format!("a shape `{}` before any material `f`", t.text)));
+                }
+                let material = (surfaces.len() - 1) as u32;
+                match t.text {
+                    "s" => {
+                        let c = tok.vec3("the sphere centre")?;
+                        let r = tok.number("the sphere radius")? as f32;
+                        if r == 0.0 {
+                            return Err(invalid(t.at, "a sphere needs a radius other than 0".into()));
+                        }
+                        let s = Sphere::new(c, r.abs(), material, &Transform::IDENTITY);
+                        geometry
+                            .prims
+                            .push(Primitive::Sphere(if r < 0.0 { s.inside_only() } else { s }));
+                    }
+                    "c" => {
+                        let base = tok.vec3("the cone base")?;
+                        let rb = tok.number("the cone base radius")? as f32;
+                        let apex = tok.vec3("the cone apex")?;
+                        let ra = tok.number("the cone apex radius")? as f32;
+                        let inside = rb < 0.0 || ra < 0.0;
+                        if inside && (rb > 0.0 || ra > 0.0) {
+                            return Err(invalid(
+                                t.at,
+                                format!("cone radii {rb} and {ra}: both must be ≥ 0, or both ≤ 0 (inside only)"),
+                            ));
+                        }
+                        let cone = Cone::new(base, rb.abs(), apex, ra.abs(), inside, material).ok_or_else(|| {
+                            invalid(
+                                t.at,
+                                "a cone needs distinct end points and a radius other than 0".into(),
+                            )
+                        })?;
+                        geometry.prims.push(Primitive::Cone(Box::new(cone)));
+                    }
+                    kind => {
+                        let patch = kind == "pp";
+                        let what = if patch { "patch" } else { "polygon" };
+                        let n = tok.count(&format!("the {what}'s vertex count"))?;
+                        polygon.clear();
+                        let mut normals = Vec::new();
+                        for i in 0..n {
+                            let p = tok.vec3(&format!("vertex {} of the {what}'s {n}", i + 1))?;
+                            polygon.push(p);
+                            if patch {
+                                normals.push(tok.vec3(&format!("the normal of vertex {} of the patch's {n}", i + 1))?);
+                            }
+                        }
+                        let tris = match triangulate(&polygon) {
+                            Ok(tris) => tris,
+                            Err(_) if is_degenerate(&polygon) => {
+                                skipped += 1;
+                                continue;
+                            }
+                            Err(m) => return Err(invalid(t.at, m)),
+                        };
+                        for [a, b, c] in tris {
+                            let ns = patch
+                                .then(|| [normals[a], normals[b], normals[c]].map(|n| n.normalize_or_zero()))
+                                .filter(|n| n.iter().all(|v| *v != Vec3A::ZERO));
+                            if geometry
+                                .add_triangle([polygon[a], polygon[b], polygon[c]], material, ns)
+                                .is_err()
+                            {
+                                skipped += 1;
+                            }
+                        }
+                    }
+                }
+            }
+            other => {
+                return Err(tok.error(
+                    t.at,
+                    format!("unknown keyword `{other}`; NFF has v, b, l, f, c, s, p and pp"),
+                ));
+            }
+        }
+    }
+
+    let Some((view, view_at)) = view else {
+        return Err(SceneError::Scene {
+            path: path.to_owned(),
+            message: "the file has no viewpoint `v`".into(),
+        });
+    };
+    let camera = camera(&view).map_err(|m| invalid(view_at, m))?;
+
+    // The SPD's suggested intensity, for each light and for the ambient term.
+    let n = lights.len().max(1) as f32;
+    let level = n.sqrt() / (2.0 * n);
+    let lights: Vec<Light> = lights
+        .iter()
+        .map(|l| Light {
+            shape: LightShape::Point { position: l.position },
+            intensity: rgb_illuminant(l.rgb).scaled(level),
+            ambient: Spectrum::ZERO,
+            falloff: Falloff::Classic {
+                constant: 1.0,
+                linear: 0.0,
+                quadratic: 0.0,
+            },
+        })
+        .collect();
+    let ambient = if lights.is_empty() {
+        Spectrum::ZERO
+    } else {
+        rgb_illuminant([1.0; 3]).scaled(level)
+    };
+    let materials = surfaces.iter().map(material).collect();
+    let background = if background == [0.0; 3] {
+        Spectrum::ZERO
+    } else {
+        rgb_illuminant(background)
+    };
+
+    let setup_start = Instant::now();
+    let accel = Accel::build(geometry, camera.position.abs().max_element());
+    let setup = setup_start.elapsed();
+    let name = path
+        .file_name()
+        .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let mut warnings = Vec::new();
+    if skipped > 0 {
+        warnings.push(format!(
+            "{}: skipped {skipped} polygons or triangles with no area",
+            path.display()
+        ));
+    }
+    Ok(Scene {
+        name,
+        camera,
+        lights,
+        materials,
+        background,
+        ambient,
+        accel,
+        defaults: RenderDef::default(),
+        mode: Default::default(),
+        times: LoadTimes {
+            setup,
+            ..Default::default()
+        },
+        warnings,
+    })
+}
+
+fn read_view(tok: &mut Tokens) -> Result<View, SceneError> {
+    let mut v = View::default();
+    while let Some(t) = tok.peek() {
+        match t.text {
+            "from" | "at" | "up" | "angle" | "hither" | "resolution" => {
+                tok.take();
+            }
+            _ => break,
+        }
+        match t.text {
+            "from" => v.from = Some(tok.vec3("the eye position `from`")?),
+            "at" => v.at = Some(tok.vec3("the point looked at `at`")?),
+            "up" => v.up = Some(tok.vec3("the up vector `up`")?),
+            "angle" => v.angle = Some(tok.number("the field of view `angle`")?),
+            "hither" => {
+                tok.number("the near distance `hither`")?;
+            }
+            _ => {
+                let at = tok.peek().map_or(tok.end, |t| t.at);
+                let w = tok.number("the image width")?;
+                let h = tok.number("the image height")?;
+                let ok = |x: f64| x.fract() == 0.0 && (1.0..=65536.0).contains(&x);
+                if !ok(w) || !ok(h) {
+                    return Err(tok.error(
+                        at,
+                        format!("resolution must be two whole numbers from 1 to 65536, found {w} {h}"),
+                    ));
+                }
+                v.resolution = Some((w as u32, h as u32));
+            }
+        }
+    }
+    Ok(v)
+}
+
+fn camera(v: &View) -> Result<Camera, String> {
+    let missing = |what: &str| format!("the viewpoint has no `{what}`");
+    let from = v.from.ok_or_else(|| missing("from"))?;
+    let at = v.at.ok_or_else(|| missing("at"))?;
+    let up = v.up.ok_or_else(|| missing("up"))?;
+    let angle = v.angle.ok_or_else(|| missing("angle"))?;
+    let (w, h) = v.resolution.unwrap_or((512, 512));
+    if !(angle > 0.0 && angle < 180.0) {
+        return Err(format!("angle must be between 0 and 180 degrees, found {angle}"));
+    }
+    // `angle` spans pixel centres; the camera wants the edge-to-edge angle.
+    let half = (angle.to_radians() / 2.0).tan();
+    let edge = if h > 1 { half * h as f64 / (h - 1) as f64 } else { half };
+    let fov = 2.0 * edge.atan().to_degrees();
+    Camera::new(from, at, up, fov as f32, w, h)
+        .ok_or_else(|| "the viewpoint needs `at` apart from `from`, and `up` not along the view".into())
+}
+
+fn material(s: &Surface) -> Material {
+    let diffuse = if s.kd == 0.0 {
+        Spectrum::ZERO
+    } else if s.rgb[0] == s.rgb[1] && s.rgb[1] == s.rgb[2] {
+        Spectrum::Constant(s.rgb[0].min(1.0) * s.kd)
+    } else {
+        rgb_reflectance(s.rgb).scaled(s.kd)
+    };
+    Material {
+        emission: Spectrum::ZERO,
+        ambient: diffuse.clone(),
+        diffuse,
+        specular: Spectrum::Constant(s.ks),
+        exponent: s.shine,
+        transmission: Spectrum::Constant(s.t),
+        ior: Ior::Constant(if s.t > 0.0 { s.ior } else { 1.0 }),
+        two_sided: s.t == 0.0,
+    }
+}
+
+/// True when the polygon has no area at all (its vertices are collinear).
+fn is_degenerate(p: &[Vec3A]) -> bool {
+    let mut normal = glam::DVec3::ZERO;
+    for i in 0..p.len() {
+        normal += p[i].as_dvec3().cross(p[(i + 1) % p.len()].as_dvec3());
+    }
+    normal.length_squared() == 0.0
+}
