@@ -33,7 +33,7 @@ pub fn probe(spectrum: &Spectrum, sampler: &WavelengthSampler, samples: u32, see
     for s in 0..samples {
         let mut rng = SampleRng::new(seed, 0, s as u64);
         let wl = sampler.sample(|_| rng.uniform());
-        let v = wl.to_xyz(&spectrum.sample(&wl));
+        let v = wl.to_xyz(&spectrum.sample(wl));
         for k in 0..3 {
             xyz[k] += v[k] / samples as f64;
         }

@@ -57,7 +57,7 @@ pub fn render(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Syn
                     // Wavelengths for this sample
                     let wl = wavelengths.sample(|_| rng.uniform());
                     // Trace and add to the film
-                    let (l, hit) = integrator.camera_ray(&camera.ray(fx, fy), &wl, &mut counts);
+                    let (l, hit) = integrator.camera_ray(&camera.ray(fx, fy), wl, &mut counts);
                     let xyz = wl.to_xyz(&l);
                     if xyz.iter().all(|v| v.is_finite()) {
                         row.add_sample(x as usize, xyz, hit);
@@ -116,7 +116,7 @@ fn render_corners(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() +
                     let corner = y as u64 * cw as u64 + x as u64;
                     let mut rng = SampleRng::new(settings.seed, corner, 0);
                     let wl = wavelengths.sample(|_| rng.uniform());
-                    let (l, hit) = integrator.camera_ray(&camera.ray(x as f32, y as f32), &wl, &mut counts);
+                    let (l, hit) = integrator.camera_ray(&camera.ray(x as f32, y as f32), wl, &mut counts);
                     let xyz = wl.to_xyz(&l);
                     if xyz.iter().all(|v| v.is_finite()) {
                         (xyz, hit)

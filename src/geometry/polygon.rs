@@ -21,7 +21,7 @@ pub fn triangulate(p: &[Vec3A]) -> Result<Vec<[usize; 3]>, String> {
         normal += v[i].cross(v[(i + 1) % n]);
     }
     let area = 0.5 * normal.length();
-    if !(area > 0.0) {
+    if area.is_nan() || area <= 0.0 {
         return Err("the polygon has no area (its vertices are collinear)".into());
     }
     if n == 3 {

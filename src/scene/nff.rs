@@ -117,7 +117,7 @@ impl<'a> Tokens<'a> {
     fn count(&mut self, what: &str) -> Result<usize, SceneError> {
         let at = self.peek().map_or(self.end, |t| t.at);
         let n = self.number(what)?;
-        if n.fract() != 0.0 || n < 3.0 || n > 1e7 {
+        if n.fract() != 0.0 || !(3.0..=1e7).contains(&n) {
             return Err(self.error(at, format!("{what} must be a whole number from 3 up, found {n}")));
         }
         Ok(n as usize)
