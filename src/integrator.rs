@@ -16,7 +16,7 @@ use crate::geometry::{Ray, SurfaceHit, spawn_origin};
 use crate::optics::{fresnel_dielectric, reflect, refract};
 use crate::scene::{Incident, Material, Scene, ShadingMode};
 use crate::settings::RenderSettings;
-use crate::spectrum::{SampledSpectrum, Wavelengths};
+use crate::spectrum::{SampledSpectrum, Spectrum, Tabulated, WavelengthSampler, Wavelengths};
 pub use crate::stats::RayCounts;
 use glam::Vec3A;
 use std::f32::consts::PI;
@@ -34,6 +34,21 @@ pub struct Integrator<'a> {
     max_depth: u32,
     cutoff: f32,
     mode: ShadingMode,
+    /// The packets this render draws, and every scene spectrum tabulated over them.
+    sampler: WavelengthSampler,
+    materials: Vec<MaterialTables>,
+    lights: Vec<Tabulated>,
+    background: Tabulated,
+}
+
+/// A material's spectra, tabulated over the render's packets.
+struct MaterialTables {
+    emission: Tabulated,
+    /// K_A times the scene's ambient light.
+    ambient: Tabulated,
+    diffuse: Tabulated,
+    specular: Tabulated,
+    transmission: Tabulated,
 }
 
 /// The geometry of one shading point, normals turned toward the incoming ray.
@@ -49,12 +64,37 @@ struct Local<'h> {
 
 impl<'a> Integrator<'a> {
     pub fn new(scene: &'a Scene, settings: &RenderSettings) -> Integrator<'a> {
+        let sampler = WavelengthSampler::new(settings.sampling, settings.wavelengths);
+        let tab = |s: &Spectrum| Tabulated::new(s, &sampler);
+        let materials = scene
+            .materials
+            .iter()
+            .map(|m| MaterialTables {
+                emission: tab(&m.emission),
+                ambient: Tabulated::product(&m.ambient, &scene.ambient, &sampler),
+                diffuse: tab(&m.diffuse),
+                specular: tab(&m.specular),
+                transmission: tab(&m.transmission),
+            })
+            .collect();
+        let lights = scene.lights.iter().map(|l| tab(&l.intensity)).collect();
+        let background = tab(&scene.background);
         Integrator {
             scene,
             max_depth: settings.max_depth,
             cutoff: settings.cutoff,
             mode: settings.mode,
+            sampler,
+            materials,
+            lights,
+            background,
         }
+    }
+
+    /// The wavelength packets of this render; camera rays must draw from these for
+    /// the tabulated spectra to be used.
+    pub fn wavelengths(&self) -> &WavelengthSampler {
+        &self.sampler
     }
 
     /// Radiance along a camera ray, and whether it hit a surface.
@@ -62,7 +102,7 @@ impl<'a> Integrator<'a> {
         counts.camera += 1;
         let beta = SampledSpectrum::from_fn(|i| if i < wl.n { 1.0 } else { 0.0 });
         match self.scene.accel.closest_hit_counted(ray, f32::INFINITY, counts) {
-            None => (self.scene.background.sample(wl), false),
+            None => (self.background.get(wl), false),
             Some(hit) => {
                 counts.camera_hits += 1;
                 (self.shade(ray, &hit, 1, &beta, wl, counts), true)
@@ -79,7 +119,7 @@ impl<'a> Integrator<'a> {
         counts: &mut RayCounts,
     ) -> SampledSpectrum {
         match self.scene.accel.closest_hit_counted(ray, f32::INFINITY, counts) {
-            None => self.scene.background.sample(wl),
+            None => self.background.get(wl),
             Some(hit) => self.shade(ray, &hit, depth, beta, wl, counts),
         }
     }
@@ -101,6 +141,7 @@ impl<'a> Integrator<'a> {
         counts: &mut RayCounts,
     ) -> SampledSpectrum {
         let m = &self.scene.materials[hit.material as usize];
+        let mt = &self.materials[hit.material as usize];
         // Orient the normals toward the incoming ray. A two-sided surface is seen from
         // outside from either side.
         let front = ray.d.dot(hit.ng) < 0.0;
@@ -115,21 +156,21 @@ impl<'a> Integrator<'a> {
         };
 
         // Emitted light, I_E
-        let mut l = if m.emission.is_zero() {
+        let mut l = if mt.emission.is_zero() {
             SampledSpectrum::ZERO
         } else {
-            m.emission.sample(wl)
+            mt.emission.get(wl)
         };
 
         // Ambient light, Σ_L K_A I_L^A (the lights' ambient spectra, summed at load)
-        if !m.ambient.is_zero() && !self.scene.ambient.is_zero() {
-            l += m.ambient.sample(wl) * self.scene.ambient.sample(wl);
+        if !mt.ambient.is_zero() {
+            l += mt.ambient.get(wl);
         }
 
         // Direct light from each source
-        for light in &self.scene.lights {
+        for (light, intensity) in self.scene.lights.iter().zip(&self.lights) {
             if let Some(inc) = light.incident(hit.p) {
-                l += self.direct(&at, m, light, &inc, beta, wl, counts);
+                l += self.direct(&at, m, mt, intensity, &inc, beta, wl, counts);
             }
         }
         if depth >= self.max_depth {
@@ -137,7 +178,7 @@ impl<'a> Integrator<'a> {
         }
 
         // Weights of the reflected and refracted rays
-        let (k_r, k_t) = self.weights(&at, m, wl);
+        let (k_r, k_t) = self.weights(&at, m, mt, wl);
 
         // Reflected ray, K_S I_R
         let may_reflect = entering || self.mode == ShadingMode::Physical;
@@ -169,7 +210,8 @@ impl<'a> Integrator<'a> {
         &self,
         at: &Local,
         m: &Material,
-        light: &crate::scene::Light,
+        mt: &MaterialTables,
+        intensity: &Tabulated,
         inc: &Incident,
         beta: &SampledSpectrum,
         wl: &Wavelengths,
@@ -197,10 +239,10 @@ impl<'a> Integrator<'a> {
         };
         let mut f = SampledSpectrum::ZERO;
         if has_d {
-            f += m.diffuse.sample(wl) * kd;
+            f += mt.diffuse.get(wl) * kd;
         }
         if has_s && ks > 0.0 {
-            f += m.specular.sample(wl) * ks;
+            f += mt.specular.get(wl) * ks;
         }
         if f.is_zero() {
             return SampledSpectrum::ZERO;
@@ -209,7 +251,7 @@ impl<'a> Integrator<'a> {
         if s_l.is_zero() {
             return SampledSpectrum::ZERO;
         }
-        f * light.intensity.sample(wl) * s_l * inc.scale
+        f * intensity.get(wl) * s_l * inc.scale
     }
 
     /// S_L: the product of K_T over every surface between the point and the light.
@@ -229,13 +271,13 @@ impl<'a> Integrator<'a> {
             f32::INFINITY
         };
         let mut s = SampledSpectrum::splat(1.0);
-        let materials = &self.scene.materials;
+        let (materials, tables) = (&self.scene.materials, &self.materials);
         let reached = self.scene.accel.shadow(&Ray::new(origin, inc.wi), tmax, counts, |mat| {
             let m = &materials[mat as usize];
             if m.is_opaque() {
                 return crate::accel::Crossing::Stop;
             }
-            s *= m.transmission.sample(wl);
+            s *= tables[mat as usize].transmission.get(wl);
             if (*beta * s).max() < self.cutoff {
                 crate::accel::Crossing::Stop
             } else {
@@ -247,22 +289,28 @@ impl<'a> Integrator<'a> {
 
     /// The weights of the reflected and refracted rays: K_S and K_T (classic), or for a
     /// transmissive material in physical mode Fresnel's F and (1 − F)·K_T per wavelength.
-    fn weights(&self, at: &Local, m: &Material, wl: &Wavelengths) -> (SampledSpectrum, SampledSpectrum) {
-        let k_t = if m.transmission.is_zero() {
+    fn weights(
+        &self,
+        at: &Local,
+        m: &Material,
+        mt: &MaterialTables,
+        wl: &Wavelengths,
+    ) -> (SampledSpectrum, SampledSpectrum) {
+        let k_t = if mt.transmission.is_zero() {
             SampledSpectrum::ZERO
         } else {
-            m.transmission.sample(wl)
+            mt.transmission.get(wl)
         };
         match self.mode {
             ShadingMode::Classic => {
-                let k_s = if m.specular.is_zero() {
+                let k_s = if mt.specular.is_zero() {
                     SampledSpectrum::ZERO
                 } else {
-                    m.specular.sample(wl)
+                    mt.specular.get(wl)
                 };
                 (k_s, k_t)
             }
-            ShadingMode::Physical if k_t.is_zero() => (m.specular.sample(wl), k_t),
+            ShadingMode::Physical if k_t.is_zero() => (mt.specular.get(wl), k_t),
             ShadingMode::Physical => {
                 let cos_i = -at.d.dot(at.ns);
                 let eta = |n: f32| if at.entering { 1.0 / n } else { n };

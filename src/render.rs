@@ -9,7 +9,6 @@ use crate::integrator::{Integrator, RayCounts};
 use crate::sampler::{SampleRng, strata};
 use crate::scene::Scene;
 use crate::settings::{PixelSampling, RenderSettings};
-use crate::spectrum::WavelengthSampler;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -36,7 +35,7 @@ pub fn render(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Syn
     let start = Instant::now();
     let camera = scene.camera.with_resolution(settings.width, settings.height);
     let integrator = Integrator::new(scene, settings);
-    let wavelengths = WavelengthSampler::new(settings.sampling, settings.wavelengths);
+    let wavelengths = integrator.wavelengths();
     let (nx, ny) = strata(settings.spp);
 
     let rows: Vec<RowResult> = (0..settings.height)
@@ -100,7 +99,7 @@ fn render_corners(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() +
     let start = Instant::now();
     let camera = scene.camera.with_resolution(settings.width, settings.height);
     let integrator = Integrator::new(scene, settings);
-    let wavelengths = WavelengthSampler::new(settings.sampling, settings.wavelengths);
+    let wavelengths = integrator.wavelengths();
     let (cw, ch) = (settings.width + 1, settings.height + 1);
 
     /// One corner row: XYZ and hit per corner, rays, and non-finite corners.

@@ -2,9 +2,13 @@
 //! work. `main.rs` only calls [`run`] and prints its error chain.
 
 mod colour;
+mod convert;
+mod generate;
 mod render;
 
 pub use colour::ColourArgs;
+pub use convert::PovArgs;
+pub use generate::GenerateArgs;
 pub use render::RenderArgs;
 
 use crate::scene::DEFAULT_SCENE;
@@ -24,11 +28,16 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Render a scene file (TOML; see docs/scene-format.md) to an EXR.
+    /// Render a scene file (TOML, or NFF by its .nff extension; see
+    /// docs/scene-format.md) to an EXR.
     Render(RenderArgs),
     /// Print, as JSON, the XYZ and RGB of one spectrum through the renderer's own
     /// colour pipeline (docs/radiometry.md), or the output colour spaces' matrices.
     Colour(ColourArgs),
+    /// Write an NFF scene in POV-Ray's scene language (for tests/bench/povray.sh).
+    Pov(PovArgs),
+    /// Write a procedural NFF scene (a sphereflake or a Sierpinski tetrahedron).
+    Generate(GenerateArgs),
 }
 
 /// Run the command line.
@@ -36,6 +45,8 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Some(Command::Render(args)) => render::run(&args, None),
         Some(Command::Colour(args)) => colour::run(&args),
+        Some(Command::Pov(args)) => convert::run(&args),
+        Some(Command::Generate(args)) => generate::run(&args),
         None => {
             let args = RenderArgs {
                 scene: PathBuf::from("<built-in room scene>"),

@@ -8,7 +8,7 @@ mod error;
 pub mod file;
 mod light;
 mod material;
-mod nff;
+pub mod nff;
 
 pub use build::{SpectrumKind, parse_spectrum};
 pub use camera::Camera;

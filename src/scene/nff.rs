@@ -129,33 +129,100 @@ impl<'a> Tokens<'a> {
 }
 
 /// The viewpoint as read, before it becomes a camera.
-#[derive(Default)]
-struct View {
-    from: Option<Vec3A>,
-    at: Option<Vec3A>,
-    up: Option<Vec3A>,
-    angle: Option<f64>,
-    resolution: Option<(u32, u32)>,
+#[derive(Clone, Debug, Default)]
+pub struct View {
+    pub from: Option<Vec3A>,
+    pub at: Option<Vec3A>,
+    pub up: Option<Vec3A>,
+    /// Degrees between the centres of the top and bottom pixel rows.
+    pub angle: Option<f64>,
+    pub resolution: Option<(u32, u32)>,
 }
 
-/// A material as NFF gives it.
-struct Surface {
-    rgb: [f32; 3],
-    kd: f32,
-    ks: f32,
-    shine: f32,
-    t: f32,
-    ior: f32,
+/// A material as NFF gives it: `f r g b Kd Ks Shine T ior`.
+#[derive(Clone, Debug)]
+pub struct Surface {
+    pub rgb: [f32; 3],
+    pub kd: f32,
+    pub ks: f32,
+    pub shine: f32,
+    pub t: f32,
+    pub ior: f32,
 }
 
-/// A light as NFF gives it.
-struct PointLight {
-    position: Vec3A,
-    rgb: [f32; 3],
+/// A light as NFF gives it: a position and a colour (white when not given).
+#[derive(Clone, Debug)]
+pub struct PointLight {
+    pub position: Vec3A,
+    pub rgb: [f32; 3],
+}
+
+/// One shape, with the index of the `f` material in force where it was read.
+#[derive(Clone, Debug)]
+pub enum Object {
+    /// A negative radius: visible only from inside.
+    Sphere { center: Vec3A, radius: f32, material: u32 },
+    /// Negative radii: visible only from inside.
+    Cone {
+        base: Vec3A,
+        r_base: f32,
+        apex: Vec3A,
+        r_apex: f32,
+        material: u32,
+    },
+    /// A polygon (`p`), or a patch (`pp`) when it has per-vertex normals; already
+    /// checked and cut into triangles.
+    Polygon {
+        vertices: Vec<Vec3A>,
+        normals: Option<Vec<Vec3A>>,
+        triangles: Vec<[usize; 3]>,
+        material: u32,
+    },
+}
+
+/// An NFF file as read, entity by entity.
+#[derive(Clone, Debug)]
+pub struct Nff {
+    pub view: View,
+    pub background: [f32; 3],
+    pub lights: Vec<PointLight>,
+    pub surfaces: Vec<Surface>,
+    pub objects: Vec<Object>,
+    /// Polygons left out because they have no area.
+    pub skipped: usize,
+    camera: Camera,
+}
+
+impl Nff {
+    /// Read NFF text; `path` names it in errors.
+    pub fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
+        read(text, path)
+    }
+
+    /// The camera of the viewpoint.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// The edge-to-edge vertical field of view, in degrees.
+    pub fn edge_fov(&self) -> f64 {
+        edge_fov(self.view.angle.unwrap_or(45.0), self.camera.height)
+    }
+
+    /// The SPD's suggested intensity √L/(2L) for L lights, for each light and for
+    /// the ambient term.
+    pub fn light_level(&self) -> f32 {
+        let n = self.lights.len().max(1) as f32;
+        n.sqrt() / (2.0 * n)
+    }
 }
 
 /// Parse an NFF file into a scene; `path` names it in errors.
 pub(super) fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
+    lower(Nff::read(text, path)?, path)
+}
+
+fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
     let (words, end) = split(text);
     let mut tok = Tokens {
         words,
@@ -173,9 +240,8 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     let mut background = [0.0f32; 3];
     let mut lights: Vec<PointLight> = Vec::new();
     let mut surfaces: Vec<Surface> = Vec::new();
-    let mut geometry = Geometry::default();
+    let mut objects = Vec::new();
     let mut skipped = 0usize;
-    let mut polygon = Vec::new();
 
     while let Some(t) = tok.take() {
         match t.text {
@@ -233,68 +299,71 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
                 let material = (surfaces.len() - 1) as u32;
                 match t.text {
                     "s" => {
-                        let c = tok.vec3("the sphere centre")?;
-                        let r = tok.number("the sphere radius")? as f32;
-                        if r == 0.0 {
+                        let center = tok.vec3("the sphere centre")?;
+                        let radius = tok.number("the sphere radius")? as f32;
+                        if radius == 0.0 {
                             return Err(invalid(t.at, "a sphere needs a radius other than 0".into()));
                         }
-                        let s = Sphere::new(c, r.abs(), material, &Transform::IDENTITY);
-                        geometry
-                            .prims
-                            .push(Primitive::Sphere(if r < 0.0 { s.inside_only() } else { s }));
+                        objects.push(Object::Sphere {
+                            center,
+                            radius,
+                            material,
+                        });
                     }
                     "c" => {
                         let base = tok.vec3("the cone base")?;
-                        let rb = tok.number("the cone base radius")? as f32;
+                        let r_base = tok.number("the cone base radius")? as f32;
                         let apex = tok.vec3("the cone apex")?;
-                        let ra = tok.number("the cone apex radius")? as f32;
-                        let inside = rb < 0.0 || ra < 0.0;
-                        if inside && (rb > 0.0 || ra > 0.0) {
+                        let r_apex = tok.number("the cone apex radius")? as f32;
+                        let inside = r_base < 0.0 || r_apex < 0.0;
+                        if inside && (r_base > 0.0 || r_apex > 0.0) {
                             return Err(invalid(
                                 t.at,
-                                format!("cone radii {rb} and {ra}: both must be ≥ 0, or both ≤ 0 (inside only)"),
+                                format!(
+                                    "cone radii {r_base} and {r_apex}: both must be ≥ 0, or both ≤ 0 (inside only)"
+                                ),
                             ));
                         }
-                        let cone = Cone::new(base, rb.abs(), apex, ra.abs(), inside, material).ok_or_else(|| {
-                            invalid(
+                        if Cone::new(base, r_base.abs(), apex, r_apex.abs(), inside, material).is_none() {
+                            return Err(invalid(
                                 t.at,
                                 "a cone needs distinct end points and a radius other than 0".into(),
-                            )
-                        })?;
-                        geometry.prims.push(Primitive::Cone(Box::new(cone)));
+                            ));
+                        }
+                        objects.push(Object::Cone {
+                            base,
+                            r_base,
+                            apex,
+                            r_apex,
+                            material,
+                        });
                     }
                     kind => {
                         let patch = kind == "pp";
                         let what = if patch { "patch" } else { "polygon" };
                         let n = tok.count(&format!("the {what}'s vertex count"))?;
-                        polygon.clear();
-                        let mut normals = Vec::new();
+                        let mut vertices = Vec::with_capacity(n);
+                        let mut normals = Vec::with_capacity(if patch { n } else { 0 });
                         for i in 0..n {
-                            let p = tok.vec3(&format!("vertex {} of the {what}'s {n}", i + 1))?;
-                            polygon.push(p);
+                            vertices.push(tok.vec3(&format!("vertex {} of the {what}'s {n}", i + 1))?);
                             if patch {
                                 normals.push(tok.vec3(&format!("the normal of vertex {} of the patch's {n}", i + 1))?);
                             }
                         }
-                        let tris = match triangulate(&polygon) {
+                        let triangles = match triangulate(&vertices) {
                             Ok(tris) => tris,
-                            Err(_) if is_degenerate(&polygon) => {
+                            Err(_) if is_degenerate(&vertices) => {
                                 skipped += 1;
                                 continue;
                             }
                             Err(m) => return Err(invalid(t.at, m)),
                         };
-                        for [a, b, c] in tris {
-                            let ns = patch
-                                .then(|| [normals[a], normals[b], normals[c]].map(|n| n.normalize_or_zero()))
-                                .filter(|n| n.iter().all(|v| *v != Vec3A::ZERO));
-                            if geometry
-                                .add_triangle([polygon[a], polygon[b], polygon[c]], material, ns)
-                                .is_err()
-                            {
-                                skipped += 1;
-                            }
-                        }
+                        objects.push(Object::Polygon {
+                            vertices,
+                            normals: patch.then_some(normals),
+                            triangles,
+                            material,
+                        });
                     }
                 }
             }
@@ -314,11 +383,22 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
         });
     };
     let camera = camera(&view).map_err(|m| invalid(view_at, m))?;
+    Ok(Nff {
+        view,
+        background,
+        lights,
+        surfaces,
+        objects,
+        skipped,
+        camera,
+    })
+}
 
-    // The SPD's suggested intensity, for each light and for the ambient term.
-    let n = lights.len().max(1) as f32;
-    let level = n.sqrt() / (2.0 * n);
-    let lights: Vec<Light> = lights
+/// The scene snell renders from an NFF file.
+fn lower(nff: Nff, path: &Path) -> Result<Scene, SceneError> {
+    let level = nff.light_level();
+    let lights: Vec<Light> = nff
+        .lights
         .iter()
         .map(|l| Light {
             shape: LightShape::Point { position: l.position },
@@ -336,15 +416,63 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     } else {
         rgb_illuminant([1.0; 3]).scaled(level)
     };
-    let materials = surfaces.iter().map(material).collect();
-    let background = if background == [0.0; 3] {
+    let materials = nff.surfaces.iter().map(material).collect();
+    let background = if nff.background == [0.0; 3] {
         Spectrum::ZERO
     } else {
-        rgb_illuminant(background)
+        rgb_illuminant(nff.background)
     };
 
+    let mut geometry = Geometry::default();
+    let mut skipped = nff.skipped;
+    for object in &nff.objects {
+        match object {
+            Object::Sphere {
+                center,
+                radius,
+                material,
+            } => {
+                let s = Sphere::new(*center, radius.abs(), *material, &Transform::IDENTITY);
+                geometry
+                    .prims
+                    .push(Primitive::Sphere(if *radius < 0.0 { s.inside_only() } else { s }));
+            }
+            Object::Cone {
+                base,
+                r_base,
+                apex,
+                r_apex,
+                material,
+            } => {
+                let inside = *r_base < 0.0 || *r_apex < 0.0;
+                if let Some(c) = Cone::new(*base, r_base.abs(), *apex, r_apex.abs(), inside, *material) {
+                    geometry.prims.push(Primitive::Cone(Box::new(c)));
+                }
+            }
+            Object::Polygon {
+                vertices,
+                normals,
+                triangles,
+                material,
+            } => {
+                for &[a, b, c] in triangles {
+                    let ns = normals
+                        .as_ref()
+                        .map(|n| [n[a], n[b], n[c]].map(|n| n.normalize_or_zero()))
+                        .filter(|n| n.iter().all(|v| *v != Vec3A::ZERO));
+                    if geometry
+                        .add_triangle([vertices[a], vertices[b], vertices[c]], *material, ns)
+                        .is_err()
+                    {
+                        skipped += 1;
+                    }
+                }
+            }
+        }
+    }
+
     let setup_start = Instant::now();
-    let accel = Accel::build(geometry, camera.position.abs().max_element());
+    let accel = Accel::build(geometry, nff.camera.position.abs().max_element());
     let setup = setup_start.elapsed();
     let name = path
         .file_name()
@@ -358,7 +486,7 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     }
     Ok(Scene {
         name,
-        camera,
+        camera: nff.camera,
         lights,
         materials,
         background,
@@ -419,12 +547,16 @@ fn camera(v: &View) -> Result<Camera, String> {
     if !(angle > 0.0 && angle < 180.0) {
         return Err(format!("angle must be between 0 and 180 degrees, found {angle}"));
     }
-    // `angle` spans pixel centres; the camera wants the edge-to-edge angle.
+    Camera::new(from, at, up, edge_fov(angle, h) as f32, w, h)
+        .ok_or_else(|| "the viewpoint needs `at` apart from `from`, and `up` not along the view".into())
+}
+
+/// `angle` spans the centres of the first and last of `h` pixel rows; the camera
+/// wants the angle from edge to edge.
+fn edge_fov(angle: f64, h: u32) -> f64 {
     let half = (angle.to_radians() / 2.0).tan();
     let edge = if h > 1 { half * h as f64 / (h - 1) as f64 } else { half };
-    let fov = 2.0 * edge.atan().to_degrees();
-    Camera::new(from, at, up, fov as f32, w, h)
-        .ok_or_else(|| "the viewpoint needs `at` apart from `from`, and `up` not along the view".into())
+    2.0 * edge.atan().to_degrees()
 }
 
 fn material(s: &Surface) -> Material {

@@ -11,6 +11,7 @@ mod blackbody;
 mod rgb;
 mod sampled;
 mod tables;
+mod tabulated;
 
 pub use blackbody::planck;
 pub use rgb::{rgb_illuminant, rgb_reflectance};
@@ -18,6 +19,7 @@ pub use sampled::{
     JITTER_LEVELS, MAX_WAVELENGTHS, SampledSpectrum, WavelengthSampler, WavelengthSampling, Wavelengths, cmf_at,
 };
 pub use tables::{Illuminant, cie_cmf, cie_y_integral, illuminant};
+pub use tabulated::Tabulated;
 
 use std::sync::Arc;
 

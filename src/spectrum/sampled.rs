@@ -121,7 +121,15 @@ pub struct Wavelengths {
     /// and a lerp per lane.
     pub(super) cell: [u16; MAX_WAVELENGTHS],
     pub(super) frac: [f32; MAX_WAVELENGTHS],
+    /// Which sampler built this packet, and its index there, so that spectra
+    /// tabulated over that sampler's packets ([`super::Tabulated`]) can be looked up;
+    /// `NO_SAMPLER` for a packet built by hand.
+    pub(super) sampler: u32,
+    pub(super) index: u32,
 }
+
+/// The sampler id of packets that no sampler built.
+pub(super) const NO_SAMPLER: u32 = 0;
 
 impl Wavelengths {
     /// A packet of the given wavelengths, with per-lane film weights from `weight`.
@@ -133,6 +141,8 @@ impl Wavelengths {
             xyz_weight: [[0.0; 3]; MAX_WAVELENGTHS],
             cell: [0; MAX_WAVELENGTHS],
             frac: [0.0; MAX_WAVELENGTHS],
+            sampler: NO_SAMPLER,
+            index: 0,
         };
         w.lambda[..lambdas.len()].copy_from_slice(lambdas);
         // Grid cells, in a loop the compiler can vectorise: x is clamped below the
@@ -179,6 +189,7 @@ impl Wavelengths {
 pub struct WavelengthSampler {
     mode: WavelengthSampling,
     packets: Vec<Wavelengths>,
+    id: u32,
 }
 
 /// Jitter levels per stratum for stratified sampling.
@@ -197,11 +208,26 @@ impl WavelengthSampler {
     /// `n` must be in 1..=MAX_WAVELENGTHS (the settings check it).
     pub fn new(mode: WavelengthSampling, n: usize) -> Self {
         assert!((1..=MAX_WAVELENGTHS).contains(&n));
-        let packets = match mode {
+        static NEXT_ID: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(NO_SAMPLER + 1);
+        let id = NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let mut packets = match mode {
             WavelengthSampling::Quadrature => vec![quadrature(n)],
             WavelengthSampling::Stratified => (0..JITTER_LEVELS).map(|q| shifted_lattice(n, q)).collect(),
         };
-        WavelengthSampler { mode, packets }
+        for (i, p) in packets.iter_mut().enumerate() {
+            p.sampler = id;
+            p.index = i as u32;
+        }
+        WavelengthSampler { mode, packets, id }
+    }
+
+    /// Every packet this sampler can return, in index order.
+    pub(super) fn packets(&self) -> &[Wavelengths] {
+        &self.packets
+    }
+
+    pub(super) fn id(&self) -> u32 {
+        self.id
     }
 
     /// The packet for one sample; `u` gives uniform numbers in [0, 1).

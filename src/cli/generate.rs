@@ -1,0 +1,46 @@
+//! `snell generate`: procedural NFF scenes of growing size (src/generate.rs).
+
+use crate::generate::Generator;
+use crate::output::{OutputError, write_atomically};
+use anyhow::{Result, bail};
+use std::io::Write;
+use std::path::PathBuf;
+
+#[derive(Debug, clap::Args)]
+pub struct GenerateArgs {
+    /// Which scene.
+    #[arg(value_enum)]
+    pub kind: Generator,
+    /// Recursion depth: sphereflake 0–7, tetra 0–10.
+    #[arg(long)]
+    pub depth: u32,
+    /// Where to write the NFF file [default: standard output].
+    #[arg(short, long, value_name = "OUT.nff")]
+    pub output: Option<PathBuf>,
+}
+
+pub fn run(args: &GenerateArgs) -> Result<()> {
+    let max = match args.kind {
+        Generator::Sphereflake => 7,
+        Generator::Tetra => 10,
+    };
+    if args.depth > max {
+        bail!(
+            "--depth {} is too deep for {:?}: at most {max} ({} primitives)",
+            args.depth,
+            args.kind,
+            args.kind.primitives(max)
+        );
+    }
+    let text = args.kind.nff(args.depth);
+    match &args.output {
+        None => std::io::stdout().lock().write_all(text.as_bytes())?,
+        Some(out) => write_atomically(out, |tmp| {
+            std::fs::write(tmp, &text).map_err(|source| OutputError::Io {
+                path: out.clone(),
+                source,
+            })
+        })?,
+    }
+    Ok(())
+}
