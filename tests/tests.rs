@@ -3,6 +3,7 @@
 mod cli; // every example scene renders; bad scene files are rejected cleanly; determinism
 mod common; // shared helpers: scenes from text, renders, the CLI binary
 mod docs; // every TOML snippet in docs/scene-format.md parses
+mod nff; // NFF entities and errors, cones, concave polygons, exact SPD statistics, the SPD scenes
 mod optics; // Snell's law per wavelength, total internal reflection, Fresnel
 mod recursion; // cutoff ray counts, analytic radiance, invisible objects, transmissive shadows
 mod shapes; // intersections per shape and seeded re-intersection from spawned rays

@@ -1,0 +1,197 @@
+#!/usr/bin/env python3
+"""snell against POV-Ray 3.7 on the five SPD scenes, side by side.
+
+Usage: python3 tests/bench/povray.py [--runs N] [--spd DIR] [--out docs/povray.md]
+
+What it does, from a clean checkout:
+- installs povray (Debian package) when it is missing;
+- builds snell in release mode;
+- converts each NFF scene with snell's own converter (`snell pov`, src/pov.rs);
+- renders each scene N times (default 3) with both renderers, alternating, at the
+  same settings: 512x512, no antialiasing, max depth 5, no adaptive cutoff, both
+  cores. snell runs in --spd mode (one ray per pixel corner, 513x513 eye rays);
+  POV-Ray traces one ray per pixel centre (512x512), so snell traces 0.4% more eye
+  rays;
+- reports the median of each time: parse (snell: reading the file plus building the
+  BVH; POV-Ray: its parse plus bounding time), trace, and total wall-clock time of
+  the process, and the ratios POV-Ray / snell;
+- writes the table, with the date and the machine, to docs/povray.md.
+
+Only the Python standard library is used.
+"""
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENES = ["balls", "mount", "teapot", "tetra", "tree"]
+
+
+def ensure_povray():
+    if shutil.which("povray"):
+        return
+    print("povray is missing; installing the Debian package", file=sys.stderr)
+    sudo = [] if os.geteuid() == 0 else ["sudo"]
+    env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+    subprocess.run(sudo + ["apt-get", "update", "-qq"], check=True, env=env)
+    subprocess.run(sudo + ["apt-get", "install", "-y", "-qq", "povray"], check=True, env=env)
+    if not shutil.which("povray"):
+        sys.exit("error: povray is still not on PATH after installing it")
+
+
+def seconds(pattern, text):
+    """The '(1.234 seconds)' figure on the line that starts with `pattern`."""
+    m = re.search(pattern + r".*?\(([0-9.]+) seconds\)", text)
+    return float(m.group(1)) if m else 0.0
+
+
+def run_snell(snell, nff, work):
+    stats = work / "stats.json"
+    start = time.perf_counter()
+    subprocess.run(
+        [snell, "render", str(nff), "--spd", "--quiet", "-o", str(work / "snell.exr"), "--stats-json", str(stats)],
+        check=True,
+    )
+    total = time.perf_counter() - start
+    s = json.loads(stats.read_text())
+    return {
+        "parse": s["input_seconds"] + s["setup_seconds"],
+        "trace": s["trace_seconds"],
+        "total": total,
+        "rays": s["camera"] + s["reflection"] + s["refraction"] + s["shadow"],
+        "stats": s,
+    }
+
+
+def run_povray(pov, work):
+    start = time.perf_counter()
+    p = subprocess.run(
+        ["povray", f"+I{pov}", f"+O{work / 'pov.png'}", "+W512", "+H512", "-A", "+WT2", "-D", "+FN", "-V", "+GS", "-GR"],
+        capture_output=True,
+        text=True,
+    )
+    total = time.perf_counter() - start
+    if p.returncode != 0:
+        sys.exit(f"error: povray failed on {pov}:\n{p.stderr[-2000:]}")
+    log = p.stderr + p.stdout
+    return {
+        "parse": seconds(r"Parse Time:", log) + seconds(r"Bounding Time:", log),
+        "trace": seconds(r"Trace Time:", log),
+        "total": total,
+    }
+
+
+def machine():
+    cpu = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem = ""
+    try:
+        kb = int(Path("/proc/meminfo").read_text().split()[1])
+        mem = f", {kb / 2**20:.0f} GiB"
+    except (OSError, ValueError, IndexError):
+        pass
+    return f"{cpu}, {os.cpu_count()} cores{mem}, {platform.system()} {platform.release()}"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--spd", type=Path, default=ROOT.parent / "shared" / "scenes" / "spd")
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "povray.md")
+    args = ap.parse_args()
+    if args.runs < 1:
+        sys.exit("error: --runs must be at least 1")
+    missing = [s for s in SCENES if not (args.spd / f"{s}.nff").is_file()]
+    if missing:
+        sys.exit(f"error: no {', '.join(missing)} .nff in {args.spd}; pass --spd DIR")
+
+    ensure_povray()
+    pov_version = subprocess.run(["povray", "--version"], capture_output=True, text=True)
+    pov_version = (pov_version.stdout + pov_version.stderr).splitlines()[0].strip()
+    subprocess.run(["cargo", "build", "--release", "--locked", "--quiet"], cwd=ROOT, check=True)
+    snell = str(ROOT / "target" / "release" / "snell")
+
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        for scene in SCENES:
+            nff = args.spd / f"{scene}.nff"
+            pov = work / f"{scene}.pov"
+            subprocess.run([snell, "pov", str(nff), "-o", str(pov)], check=True)
+            sn, pv = [], []
+            for _ in range(args.runs):
+                sn.append(run_snell(snell, nff, work))
+                pv.append(run_povray(pov, work))
+            med = lambda runs, k: statistics.median(r[k] for r in runs)
+            row = {"scene": scene}
+            for k in ("parse", "trace", "total"):
+                row["snell_" + k] = med(sn, k)
+                row["pov_" + k] = med(pv, k)
+            row["rays"] = sn[0]["rays"]
+            row["mrays"] = row["rays"] / row["snell_trace"] / 1e6
+            rows.append(row)
+            print(
+                f"{scene:7} snell parse {row['snell_parse']:.3f} trace {row['snell_trace']:.3f} "
+                f"total {row['snell_total']:.3f} | povray parse {row['pov_parse']:.3f} "
+                f"trace {row['pov_trace']:.3f} total {row['pov_total']:.3f} | "
+                f"trace ratio {row['pov_trace'] / row['snell_trace']:.2f}",
+                file=sys.stderr,
+            )
+
+    ratio = lambda a, b: f"{a / b:.1f}×" if b > 0 else "–"
+    lines = [
+        "# snell against POV-Ray 3.7 on the SPD scenes",
+        "",
+        "Written by `python3 tests/bench/povray.py` "
+        f"(median of {args.runs} alternating runs per renderer and scene).",
+        "",
+        f"- Date: {datetime.date.today().isoformat()}",
+        f"- Machine: {machine()}",
+        f"- POV-Ray: {pov_version}",
+        "- Settings for both: 512×512, no antialiasing, max trace depth 5, no adaptive "
+        "cutoff, 2 threads. snell: `--spd` (513×513 corner rays, classic shading, "
+        "32 wavelengths); POV-Ray: one ray per pixel (`-A +WT2`, `max_trace_level 5`, "
+        "`adc_bailout 0`), scene from `snell pov`.",
+        "- Parse is reading the scene plus building the acceleration structure (POV-Ray: "
+        "parse plus bounding time). Total is the wall-clock time of the whole process, "
+        "writing the image included.",
+        "",
+        "| scene | snell parse s | snell trace s | snell total s | POV parse s | POV trace s | POV total s "
+        "| parse ratio | trace ratio | total ratio | snell rays | snell Mrays/s |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['scene']} | {r['snell_parse']:.3f} | {r['snell_trace']:.3f} | {r['snell_total']:.3f} "
+            f"| {r['pov_parse']:.3f} | {r['pov_trace']:.3f} | {r['pov_total']:.3f} "
+            f"| {ratio(r['pov_parse'], r['snell_parse'])} | {ratio(r['pov_trace'], r['snell_trace'])} "
+            f"| {ratio(r['pov_total'], r['snell_total'])} | {r['rays']} | {r['mrays']:.2f} |"
+        )
+    lines += [
+        "",
+        "Ratios are POV-Ray's time over snell's: above 1× snell is faster.",
+        "",
+    ]
+    args.out.write_text("\n".join(lines))
+    print(f"wrote {args.out}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()

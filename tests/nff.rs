@@ -1,0 +1,444 @@
+//! NFF and the SPD: every entity parses, malformed files get located errors, open
+//! cones and inside-only shapes intersect as the geometry says, concave polygons are
+//! triangulated exactly, the statistics count rays exactly on scenes worked out by
+//! hand, and the five SPD scenes render in --spd mode (when ../shared is present).
+
+use crate::common::snell_bin;
+use glam::Vec3A;
+use snell::geometry::{Cone, Geometry, Primitive, Ray, triangulate};
+use snell::render::render;
+use snell::scene::nff::{Nff, Object};
+use snell::scene::{Format, Scene, SceneError};
+use snell::settings::{Overrides, RenderSettings};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn nff(text: &str) -> Result<Scene, SceneError> {
+    Scene::parse_format(text, Format::Nff, Path::new("test.nff"), Path::new("."))
+}
+
+fn spd_settings(scene: &Scene, width: u32) -> RenderSettings {
+    let o = Overrides {
+        spd: true,
+        width: Some(width),
+        height: Some(width),
+        ..Default::default()
+    };
+    RenderSettings::for_scene(&o, scene).unwrap()
+}
+
+const VIEW: &str = "v\nfrom 0 -10 0\nat 0 0 0\nup 0 0 1\nangle 40\nhither 1\nresolution 64 48\n";
+
+#[test]
+fn every_entity_parses() {
+    let text = format!(
+        "# a comment line\n{VIEW}b 0.1 0.2 0.3 # trailing comment\n\
+         l 1 2 3\nl 4 5 6 0.5 0.25 1\n\
+         f 1 0.5 0.25 0.7 0.3 20 0 1\n\
+         s 0 0 0 1\ns 5 0 0 -2\n\
+         c 0 0 0 1 0 0 2 0.5\nc 3 0 0 -1\n3 0 1 -1\n\
+         f 0 1 0 1 0 1 0.5 1.5\n\
+         p 6\n0 0 0\n2 0 0\n2 0 1\n1 0 1\n1 0 2\n0 0 2\n\
+         pp 3\n0 -1 0 0 -1 0\n1 -1 0 0 -1 0\n0 -1 1 0 -1 1\n"
+    );
+    let n = Nff::read(&text, Path::new("t.nff")).unwrap();
+    assert_eq!(n.view.from, Some(Vec3A::new(0.0, -10.0, 0.0)));
+    assert_eq!(n.view.at, Some(Vec3A::ZERO));
+    assert_eq!(n.view.up, Some(Vec3A::Z));
+    assert_eq!(n.view.angle, Some(40.0));
+    assert_eq!(n.view.resolution, Some((64, 48)));
+    assert_eq!(n.background, [0.1, 0.2, 0.3]);
+    assert_eq!(n.lights.len(), 2);
+    assert_eq!(n.lights[0].rgb, [1.0; 3], "a light without a colour is white");
+    assert_eq!(n.lights[1].rgb, [0.5, 0.25, 1.0]);
+    assert_eq!(n.lights[1].position, Vec3A::new(4.0, 5.0, 6.0));
+    assert_eq!(n.surfaces.len(), 2);
+    let f = &n.surfaces[1];
+    assert_eq!(
+        (f.rgb, f.kd, f.ks, f.shine, f.t, f.ior),
+        ([0.0, 1.0, 0.0], 1.0, 0.0, 1.0, 0.5, 1.5)
+    );
+    assert_eq!(n.objects.len(), 6);
+    assert!(matches!(n.objects[1], Object::Sphere { radius, material: 0, .. } if radius == -2.0));
+    assert!(matches!(n.objects[3], Object::Cone { r_base, r_apex, .. } if r_base == -1.0 && r_apex == -1.0));
+    match &n.objects[4] {
+        Object::Polygon {
+            vertices,
+            normals: None,
+            triangles,
+            material: 1,
+        } => {
+            assert_eq!(vertices.len(), 6);
+            assert_eq!(triangles.len(), 4, "a 6-gon is 4 triangles");
+        }
+        o => panic!("expected the polygon, got {o:?}"),
+    }
+    assert!(matches!(&n.objects[5], Object::Polygon { normals: Some(ns), .. } if ns.len() == 3));
+    // The SPD light level for 2 lights: sqrt(2) / 4.
+    assert!((n.light_level() - 2f32.sqrt() / 4.0).abs() < 1e-7);
+
+    // Lowered: 2 spheres + 2 cones + 4 + 1 triangles; the patch is smooth.
+    let scene = nff(&text).unwrap();
+    assert_eq!(scene.accel.primitive_count(), 9);
+    assert_eq!(scene.lights.len(), 2);
+    assert_eq!(scene.materials.len(), 2);
+    assert!(scene.materials[0].two_sided, "opaque NFF surfaces are two-sided");
+    assert!(!scene.materials[1].two_sided, "transmitters have an inside");
+    assert_eq!(scene.camera.width, 64);
+    // The patch: its interpolated normal is (0,-1,1)/√2 at the top vertex.
+    let hit = scene
+        .accel
+        .closest_hit(&Ray::new(Vec3A::new(0.02, -5.0, 0.96), Vec3A::Y), f32::INFINITY)
+        .expect("the ray meets the patch");
+    assert!(hit.ns.z > 0.6 && hit.ns.y < -0.6, "smooth normal {:?}", hit.ns);
+    assert!(hit.ng.z.abs() < 1e-6, "flat normal {:?}", hit.ng);
+}
+
+#[test]
+fn malformed_files_get_located_errors() {
+    let cases: &[(&str, String, &str)] = &[
+        (
+            "truncated polygon",
+            format!("{VIEW}f 1 1 1 1 0 1 0 1\np 4\n0 0 0\n1 0 0\n1 1 0\n"),
+            "the file ends where vertex 4 of the polygon's 4 (x) was expected",
+        ),
+        (
+            "a polygon cut short by the next entity",
+            format!("{VIEW}f 1 1 1 1 0 1 0 1\np 4\n0 0 0\n1 0 0\n1 1 0\ns 0 0 0 1\n"),
+            "13:1: expected vertex 4 of the polygon's 4 (x), found `s`",
+        ),
+        (
+            "missing numbers",
+            format!("{VIEW}f 1 1 1 1 0 1 0\ns 0 0 0 1\n"),
+            "9:1: expected the material's ior, found `s`",
+        ),
+        (
+            "unknown keyword",
+            format!("{VIEW}q 1 2 3\n"),
+            "8:1: unknown keyword `q`",
+        ),
+        (
+            "an f before any v",
+            "f 1 1 1 1 0 1 0 1\n".to_string(),
+            "1:1: a material `f` before the viewpoint `v`",
+        ),
+        (
+            "a shape before any f",
+            format!("{VIEW}s 0 0 0 1\n"),
+            "8:1: a shape `s` before any material `f`",
+        ),
+        (
+            "not a number",
+            format!("{VIEW}b 0.1 x 0.3\n"),
+            "8:7: expected the background colour (green), found `x`",
+        ),
+        ("no viewpoint", "b 0 0 0\n".to_string(), "the file has no viewpoint"),
+        (
+            "a vertex count that is not a count",
+            format!("{VIEW}f 1 1 1 1 0 1 0 1\np 2.5\n"),
+            "9:3: the polygon's vertex count must be a whole number from 3 up",
+        ),
+        (
+            "mixed cone radii",
+            format!("{VIEW}f 1 1 1 1 0 1 0 1\nc 0 0 0 1 0 0 1 -1\n"),
+            "9:1: cone radii 1 and -1",
+        ),
+        (
+            "viewpoint without angle",
+            "v\nfrom 0 0 0\nat 0 1 0\nup 0 0 1\n".into(),
+            "1:1: the viewpoint has no `angle`",
+        ),
+        (
+            "a self-intersecting polygon (a pentagram)",
+            format!(
+                "{VIEW}f 1 1 1 1 0 1 0 1\np 5\n0.0000 0 1.0000\n-0.5878 0 -0.8090\n0.9511 0 0.3090\n-0.9511 0 0.3090\n0.5878 0 -0.8090\n"
+            ),
+            "9:1: the polygon's 5 vertices do not outline a simple planar polygon",
+        ),
+    ];
+    for (what, text, expected) in cases {
+        match nff(text) {
+            Ok(_) => panic!("{what}: accepted"),
+            Err(e) => {
+                let msg = e.to_string();
+                assert!(msg.starts_with("test.nff"), "{what}: the message names the file: {msg}");
+                assert!(msg.contains(expected), "{what}: expected `{expected}` in `{msg}`");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_malformed_nff_leaves_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("bad.nff");
+    std::fs::write(&scene, format!("{VIEW}f 1 1 1 1 0 1 0 1\np 3\n0 0 0\n1 0 0\n")).unwrap();
+    let out = dir.path().join("bad.exr");
+    let o = Command::new(snell_bin())
+        .args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.nff:") && err.contains("the file ends where"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "only the scene is left"
+    );
+}
+
+/// One primitive in a BVH of its own.
+fn accel_of(p: Primitive) -> snell::accel::Accel {
+    let mut g = Geometry::default();
+    g.prims.push(p);
+    snell::accel::Accel::build(g, 10.0)
+}
+
+#[test]
+fn open_cones_and_cylinders() {
+    // A cylinder of radius 1 along z from 0 to 2.
+    let cyl = accel_of(Primitive::Cone(Box::new(
+        Cone::new(Vec3A::ZERO, 1.0, Vec3A::new(0.0, 0.0, 2.0), 1.0, false, 0).unwrap(),
+    )));
+    let hit = cyl
+        .closest_hit(&Ray::new(Vec3A::new(-5.0, 0.0, 1.0), Vec3A::X), f32::INFINITY)
+        .unwrap();
+    assert!((hit.t - 4.0).abs() < 1e-5, "t = {}", hit.t);
+    assert!((hit.ng - Vec3A::new(-1.0, 0.0, 0.0)).length() < 1e-6);
+    // Above the top and below the base: no caps, nothing there.
+    assert!(
+        cyl.closest_hit(&Ray::new(Vec3A::new(-5.0, 0.0, 2.01), Vec3A::X), f32::INFINITY)
+            .is_none()
+    );
+    assert!(
+        cyl.closest_hit(&Ray::new(Vec3A::new(0.0, 0.0, 5.0), -Vec3A::Z), f32::INFINITY)
+            .is_none(),
+        "open ends"
+    );
+    // From inside, looking out through the wall.
+    let hit = cyl
+        .closest_hit(&Ray::new(Vec3A::new(0.0, 0.0, 1.0), Vec3A::Y), f32::INFINITY)
+        .unwrap();
+    assert!((hit.t - 1.0).abs() < 1e-6);
+
+    // A cone: radius 1 at z = 0 to radius 0.5 at z = 1. At height z the radius is
+    // 1 − z/2, so a ray along x at z = 0.5 meets it at x = −0.75.
+    let cone = accel_of(Primitive::Cone(Box::new(
+        Cone::new(Vec3A::ZERO, 1.0, Vec3A::Z, 0.5, false, 0).unwrap(),
+    )));
+    let hit = cone
+        .closest_hit(&Ray::new(Vec3A::new(-5.0, 0.0, 0.5), Vec3A::X), f32::INFINITY)
+        .unwrap();
+    assert!((hit.t - 4.25).abs() < 1e-5, "t = {}", hit.t);
+    // Its outward normal leans up: proportional to (−1, 0, 1/2).
+    let n = Vec3A::new(-1.0, 0.0, 0.5).normalize();
+    assert!((hit.ng - n).length() < 1e-5, "{:?}", hit.ng);
+
+    // Inside only: from outside the first wall is invisible, the far wall is seen.
+    let inside = accel_of(Primitive::Cone(Box::new(
+        Cone::new(Vec3A::ZERO, 1.0, Vec3A::new(0.0, 0.0, 2.0), 1.0, true, 0).unwrap(),
+    )));
+    let hit = inside
+        .closest_hit(&Ray::new(Vec3A::new(-5.0, 0.0, 1.0), Vec3A::X), f32::INFINITY)
+        .unwrap();
+    assert!((hit.t - 6.0).abs() < 1e-5, "t = {}", hit.t);
+    // Degenerate cones are refused.
+    assert!(Cone::new(Vec3A::ZERO, 1.0, Vec3A::ZERO, 1.0, false, 0).is_none());
+    assert!(Cone::new(Vec3A::ZERO, 0.0, Vec3A::Z, 0.0, false, 0).is_none());
+}
+
+#[test]
+fn inside_only_spheres() {
+    let scene = nff(&format!("{VIEW}f 1 1 1 1 0 1 0 1\ns 0 0 0 -1\n")).unwrap();
+    let hit = scene
+        .accel
+        .closest_hit(&Ray::new(Vec3A::new(0.0, -5.0, 0.0), Vec3A::Y), f32::INFINITY)
+        .unwrap();
+    assert!((hit.t - 6.0).abs() < 1e-5, "the near side is invisible; t = {}", hit.t);
+}
+
+/// Twice the signed area, and an even-odd point-in-polygon test, in the xz plane.
+fn inside_polygon(p: &[Vec3A], x: f32, z: f32) -> bool {
+    let mut inside = false;
+    for i in 0..p.len() {
+        let (a, b) = (p[i], p[(i + 1) % p.len()]);
+        if (a.z > z) != (b.z > z) && x < a.x + (z - a.z) / (b.z - a.z) * (b.x - a.x) {
+            inside = !inside;
+        }
+    }
+    inside
+}
+
+#[test]
+fn concave_polygons_are_triangulated_exactly() {
+    // A gear: 36 teeth, 144 vertices, in the plane y = 0 (as SPD's gears).
+    let teeth = 36;
+    let mut gear = Vec::new();
+    for k in 0..teeth {
+        for (j, r) in [(0, 1.0f32), (1, 1.0), (2, 0.8), (3, 0.8)] {
+            let a = (k * 4 + j) as f32 / (teeth * 4) as f32 * std::f32::consts::TAU;
+            gear.push(Vec3A::new(r * a.cos(), 0.0, r * a.sin()));
+        }
+    }
+    let tris = triangulate(&gear).unwrap();
+    assert_eq!(tris.len(), gear.len() - 2);
+    let mut text = format!("{VIEW}f 1 1 1 1 0 1 0 1\np {}\n", gear.len());
+    for v in &gear {
+        text += &format!("{} {} {}\n", v.x, v.y, v.z);
+    }
+    let scene = nff(&text).unwrap();
+    // Rays through a grid over the gear hit exactly where the polygon is.
+    let mut checked = 0;
+    for i in 0..200 {
+        for j in 0..200 {
+            let (x, z) = (
+                -1.05 + 2.1 * (i as f32 + 0.5) / 200.0,
+                -1.05 + 2.1 * (j as f32 + 0.5) / 200.0,
+            );
+            let expect = inside_polygon(&gear, x, z);
+            let hit = scene
+                .accel
+                .closest_hit(&Ray::new(Vec3A::new(x, -3.0, z), Vec3A::Y), f32::INFINITY)
+                .is_some();
+            // Rays within a hair of an edge may go either way.
+            let near_edge = (0..gear.len()).any(|k| {
+                let (a, b) = (gear[k], gear[(k + 1) % gear.len()]);
+                let p = Vec3A::new(x, 0.0, z);
+                let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+                (a + (b - a) * t - p).length() < 1e-4
+            });
+            if !near_edge {
+                assert_eq!(hit, expect, "at x = {x}, z = {z}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 39_000);
+}
+
+/// A camera inside a mirror sphere seen only from inside, with the light inside
+/// too: every eye ray hits, every hit reflects until depth 5, and every hit faces the
+/// light. By hand, per eye ray: 1 hit, 4 reflections, 5 shadow rays, and one
+/// primitive test per ray.
+#[test]
+fn statistics_are_exact_inside_a_mirror_sphere() {
+    let scene =
+        nff("v\nfrom 0 0 0\nat 0 1 0\nup 0 0 1\nangle 60\nresolution 8 8\nl 0.1 0.2 0.3\nf 1 1 1 0.5 0.5 10 0 1\ns 0 0 0 -10\n")
+            .unwrap();
+    let r = render(&scene, &spd_settings(&scene, 8), &|| {});
+    let eye = 9 * 9;
+    let c = r.counts;
+    assert_eq!(c.camera, eye);
+    assert_eq!(c.camera_hits, eye);
+    assert_eq!(c.reflection, 4 * eye);
+    assert_eq!(c.refraction, 0);
+    assert_eq!(c.shadow, 5 * eye);
+    assert_eq!(c.prim_tests, c.total());
+    assert_eq!(c.splits, 0);
+    assert!(c.node_visits >= c.total());
+}
+
+/// The same sphere made of glass (transmitters have two sides, so the ray is inside
+/// it): classic shading reflects only from outside, so each eye ray refracts out once
+/// and escapes. Per eye ray: 1 refraction, 1 shadow ray, 3 primitive tests.
+#[test]
+fn statistics_are_exact_inside_a_glass_sphere() {
+    let scene = nff(
+        "v\nfrom 0 0 0\nat 0 1 0\nup 0 0 1\nangle 60\nresolution 4 4\nl 0.1 0.2 0.3\nf 1 1 1 0.5 0.5 10 0.5 1.5\ns 0 0 0 -10\n",
+    )
+    .unwrap();
+    let r = render(&scene, &spd_settings(&scene, 4), &|| {});
+    let eye = 5 * 5;
+    let c = r.counts;
+    assert_eq!((c.camera, c.camera_hits), (eye, eye));
+    assert_eq!((c.reflection, c.refraction, c.shadow), (0, eye, eye));
+    assert_eq!(c.prim_tests, 3 * eye);
+}
+
+/// Where ../shared/scenes/spd is, if it is here.
+fn spd_dir() -> Option<PathBuf> {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes/spd");
+    d.join("balls.nff").is_file().then_some(d)
+}
+
+#[test]
+fn the_spd_scenes_render_in_spd_mode() {
+    let Some(dir) = spd_dir() else {
+        eprintln!("SKIPPED the_spd_scenes_render_in_spd_mode: ../shared/scenes/spd is not here");
+        return;
+    };
+    // Coverage (fraction of pixels showing a surface): balls shows no background,
+    // tetra mostly background; the others are in between.
+    let expect: &[(&str, f64, f64, usize)] = &[
+        ("balls", 1.0, 1.0, 7383),
+        ("mount", 0.4, 0.9, 8196),
+        ("teapot", 0.4, 0.9, 2328),
+        ("tetra", 0.05, 0.35, 4096),
+        ("tree", 0.4, 0.9, 8192),
+    ];
+    for &(name, lo, hi, prims) in expect {
+        let scene = Scene::load(&dir.join(format!("{name}.nff"))).unwrap();
+        assert_eq!(scene.accel.primitive_count(), prims, "{name}");
+        assert!(scene.warnings.is_empty(), "{name}: {:?}", scene.warnings);
+        let r = render(&scene, &spd_settings(&scene, 512), &|| {});
+        assert_eq!(r.nonfinite, 0, "{name}: NaN or Inf samples");
+        assert_eq!(r.counts.camera, 513 * 513, "{name}: corner rays");
+        assert!(
+            r.film.xyz.iter().flatten().all(|v| v.is_finite() && *v >= 0.0),
+            "{name}"
+        );
+        let coverage = r.film.coverage.iter().map(|c| *c as f64).sum::<f64>() / r.film.coverage.len() as f64;
+        assert!(coverage >= lo && coverage <= hi, "{name}: coverage {coverage}");
+        eprintln!("{name}: coverage {coverage:.3}, {} rays", r.counts.total());
+    }
+}
+
+#[test]
+fn the_pov_converter_keeps_every_object() {
+    let text = format!(
+        "{VIEW}l 1 2 3\nf 1 0.5 0.25 0.7 0.3 20 0 1\ns 0 0 0 1\nc 0 0 0 1 0 0 2 0.5\n\
+         f 0 1 0 1 0 1 0.5 1.5\np 5\n0 0 0\n2 0 0\n2 0 1\n1 0 0.5\n0 0 1\npp 3\n0 0 0 0 -1 0\n1 0 0 0 -1 0\n0 0 1 0 -1 1\n"
+    );
+    let n = Nff::read(&text, Path::new("t.nff")).unwrap();
+    let pov = snell::pov::to_pov(&n, 5);
+    let count = |s: &str| pov.matches(s).count();
+    assert_eq!(count("\nsphere {"), 1);
+    assert_eq!(count("\ncone {"), 1);
+    assert_eq!(count(" open "), 1);
+    assert_eq!(count("  triangle {"), 3, "the pentagon");
+    assert_eq!(count("  smooth_triangle {"), 1);
+    assert_eq!(count("light_source"), 1);
+    assert!(pov.contains("max_trace_level 5") && pov.contains("adc_bailout 0"));
+    assert!(pov.contains("interior { ior 1.5 }"));
+}
+
+#[test]
+fn spd_mode_is_deterministic_across_threads() {
+    let Some(dir) = spd_dir() else {
+        eprintln!("SKIPPED spd_mode_is_deterministic_across_threads: ../shared/scenes/spd is not here");
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let mut files = Vec::new();
+    for threads in ["1", "2"] {
+        let out = tmp.path().join(format!("t{threads}.exr"));
+        let o = Command::new(snell_bin())
+            .args([
+                "render",
+                dir.join("mount.nff").to_str().unwrap(),
+                "--spd",
+                "--width",
+                "128",
+                "--height",
+                "128",
+            ])
+            .args(["--threads", threads, "--quiet", "-o", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        files.push(std::fs::read(out).unwrap());
+    }
+    assert!(files[0] == files[1]);
+}
