@@ -62,7 +62,7 @@ fn sphereflake(depth: u32) -> String {
 /// One sphere and, below `depth` 0, its nine children: six around its equator
 /// (seen along `axis`, the direction from its parent) and three around its pole.
 fn flake(s: &mut String, c: DVec3, r: f64, axis: DVec3, depth: u32) {
-    let _ = writeln!(s, "s {} {} {} {}", c.x, c.y, c.z, r);
+    let _ = writeln!(s, "s {} {} {} {}", c.x as f32, c.y as f32, c.z as f32, r as f32);
     if depth == 0 {
         return;
     }
