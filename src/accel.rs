@@ -137,6 +137,7 @@ impl Accel {
     /// Walk every surface crossing in `(0, tmax)` in no particular order, calling
     /// `visit` with the crossed primitive's material, until it says stop. Returns
     /// true when the walk reached `tmax` without being stopped.
+    #[inline(never)]
     pub fn shadow(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts, mut visit: impl FnMut(u32) -> Crossing) -> bool {
         let Some(bvh) = self.bvh.as_ref() else {
             return true;

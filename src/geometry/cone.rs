@@ -68,7 +68,9 @@ impl Cone {
 
     /// Up to two crossings in `(0, tmax)`, nearest first; for an inside-only surface,
     /// crossings seen from outside are left out.
-    #[inline]
+    // Not inlined, so that profiles can tell primitive tests from traversal
+    // (docs/spd.md); the call costs nothing measurable.
+    #[inline(never)]
     pub fn crossings(&self, ray: &Ray, tmax: f32) -> [Option<f32>; 2] {
         let o = ray.o.as_dvec3() - self.base;
         let d = ray.d.as_dvec3();

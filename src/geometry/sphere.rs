@@ -98,7 +98,9 @@ impl Sphere {
     }
 
     /// Up to two crossings in `(0, tmax)`, nearest first.
-    #[inline]
+    // Not inlined, so that profiles can tell primitive tests from traversal
+    // (docs/spd.md); the call costs nothing measurable.
+    #[inline(never)]
     pub fn crossings(&self, ray: &Ray, tmax: f32) -> [Option<f32>; 2] {
         let (o, d, scale) = self.local_ray(ray);
         match self.roots(o, d) {

@@ -65,7 +65,9 @@ pub struct TriangleHit {
 
 impl Triangle {
     /// The crossing in `(0, tmax)`, if any.
-    #[inline]
+    // Not inlined, so that profiles can tell primitive tests from traversal
+    // (docs/spd.md); the call costs nothing measurable.
+    #[inline(never)]
     pub fn intersect(&self, r: &WoopRay, tmax: f32) -> Option<TriangleHit> {
         let [kx, ky, kz] = r.k;
         let [sx, sy, sz] = r.s;
