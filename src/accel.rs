@@ -8,7 +8,7 @@
 //! by a margin proportional to the scene's size before the build: a ray that grazes a
 //! primitive's box can not be rounded out of it.
 
-use crate::geometry::{Geometry, Primitive, Ray, SurfaceHit, TriangleHit, WoopRay};
+use crate::geometry::{Cross, Geometry, Primitive, Ray, SurfaceHit, TriangleHit, WoopRay};
 use crate::stats::RayCounts;
 use glam::{UVec2, Vec3A};
 use obvhs::aabb::Aabb;
@@ -135,10 +135,16 @@ impl Accel {
     }
 
     /// Walk every surface crossing in `(0, tmax)` in no particular order, calling
-    /// `visit` with the crossed primitive's material, until it says stop. Returns
-    /// true when the walk reached `tmax` without being stopped.
+    /// `visit` with the crossed primitive's material and the crossing, until it says
+    /// stop. Returns true when the walk reached `tmax` without being stopped.
     #[inline(never)]
-    pub fn shadow(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts, mut visit: impl FnMut(u32) -> Crossing) -> bool {
+    pub fn shadow(
+        &self,
+        ray: &Ray,
+        tmax: f32,
+        counts: &mut RayCounts,
+        mut visit: impl FnMut(u32, Cross) -> Crossing,
+    ) -> bool {
         let Some(bvh) = self.bvh.as_ref() else {
             return true;
         };
@@ -161,12 +167,18 @@ impl Accel {
                     let prim = &self.prims[state.primitive_id as usize];
                     tests += 1;
                     let crossings = match prim {
-                        Primitive::Triangle(tri) => [tri.intersect(&woop, tmax).map(|h| h.t), None],
+                        Primitive::Triangle(tri) => [
+                            tri.intersect(&woop, tmax).map(|h| Cross {
+                                t: h.t,
+                                entering: tri.faces(ray.d, &self.normals),
+                            }),
+                            None,
+                        ],
                         Primitive::Sphere(s) => s.crossings(ray, tmax),
                         Primitive::Cone(c) => c.crossings(ray, tmax),
                     };
-                    for _ in crossings.into_iter().flatten() {
-                        if let Crossing::Stop = visit(prim.material()) {
+                    for c in crossings.into_iter().flatten() {
+                        if let Crossing::Stop = visit(prim.material(), c) {
                             reached = false;
                             break 'walk;
                         }

@@ -12,11 +12,14 @@
 //!   cutoff by K_S (or K_T)" rule, written as a product.
 //! - S_L multiplies the K_T of every surface a shadow ray crosses; an opaque one ends it.
 
-use crate::geometry::{Ray, SurfaceHit, spawn_origin};
+use crate::geometry::{Cross, Ray, SurfaceHit, spawn_origin};
+use crate::ior::Ior;
+use crate::media::Media;
 use crate::optics::{fresnel_dielectric, reflect, refract};
 use crate::scene::{Incident, Material, Scene, ShadingMode};
+use crate::settings::Dispersion;
 use crate::settings::RenderSettings;
-use crate::spectrum::{SampledSpectrum, Spectrum, Tabulated, WavelengthSampler, Wavelengths};
+use crate::spectrum::{MAX_WAVELENGTHS, SampledSpectrum, Spectrum, Tabulated, WavelengthSampler, Wavelengths};
 pub use crate::stats::RayCounts;
 use glam::Vec3A;
 use std::f32::consts::PI;
@@ -34,6 +37,9 @@ pub struct Integrator<'a> {
     max_depth: u32,
     cutoff: f32,
     mode: ShadingMode,
+    dispersion: Dispersion,
+    /// Adaptive splitting: the largest chord between two unit directions kept together.
+    tolerance: f32,
     /// The packets this render draws, and every scene spectrum tabulated over them.
     sampler: WavelengthSampler,
     materials: Vec<MaterialTables>,
@@ -49,6 +55,8 @@ struct MaterialTables {
     diffuse: Tabulated,
     specular: Tabulated,
     transmission: Tabulated,
+    /// Beer–Lambert σ_a per unit length.
+    absorption: Tabulated,
 }
 
 /// The geometry of one shading point, normals turned toward the incoming ray.
@@ -58,8 +66,6 @@ struct Local<'h> {
     d: Vec3A,
     ng: Vec3A,
     ns: Vec3A,
-    /// True when the ray arrives from outside the shape.
-    entering: bool,
 }
 
 impl<'a> Integrator<'a> {
@@ -75,6 +81,7 @@ impl<'a> Integrator<'a> {
                 diffuse: tab(&m.diffuse),
                 specular: tab(&m.specular),
                 transmission: tab(&m.transmission),
+                absorption: tab(&m.absorption),
             })
             .collect();
         let lights = scene.lights.iter().map(|l| tab(&l.intensity)).collect();
@@ -84,6 +91,8 @@ impl<'a> Integrator<'a> {
             max_depth: settings.max_depth,
             cutoff: settings.cutoff,
             mode: settings.mode,
+            dispersion: settings.dispersion,
+            tolerance: settings.dispersion_tolerance,
             sampler,
             materials,
             lights,
@@ -105,22 +114,36 @@ impl<'a> Integrator<'a> {
             None => (self.background.get(wl), false),
             Some(hit) => {
                 counts.camera_hits += 1;
-                (self.shade(ray, &hit, 1, &beta, wl, counts), true)
+                (self.shade(ray, &hit, 1, &beta, wl, Media::AIR, counts), true)
             }
         }
     }
 
+    /// Radiance arriving along `ray`, which travels through `media`: Beer–Lambert
+    /// absorption of the innermost medium over the distance to the hit.
+    #[allow(clippy::too_many_arguments)]
     fn trace(
         &self,
         ray: &Ray,
         depth: u32,
         beta: &SampledSpectrum,
         wl: &Wavelengths,
+        media: Media,
         counts: &mut RayCounts,
     ) -> SampledSpectrum {
-        match self.scene.accel.closest_hit_counted(ray, f32::INFINITY, counts) {
-            None => self.background.get(wl),
-            Some(hit) => self.shade(ray, &hit, depth, beta, wl, counts),
+        let hit = self.scene.accel.closest_hit_counted(ray, f32::INFINITY, counts);
+        let absorbing = media
+            .top(&self.scene.materials)
+            .map(|m| &self.materials[m as usize].absorption)
+            .filter(|a| !a.is_zero());
+        match (hit, absorbing) {
+            (None, None) => self.background.get(wl),
+            (None, Some(_)) => SampledSpectrum::ZERO, // an endless absorbing path
+            (Some(hit), None) => self.shade(ray, &hit, depth, beta, wl, media, counts),
+            (Some(hit), Some(sigma)) => {
+                let att = (sigma.get(wl) * -hit.t).exp();
+                att * self.shade(ray, &hit, depth, &(*beta * att), wl, media, counts)
+            }
         }
     }
 
@@ -131,6 +154,7 @@ impl<'a> Integrator<'a> {
         m > 0.0 && m >= self.cutoff
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn shade(
         &self,
         ray: &Ray,
@@ -138,6 +162,7 @@ impl<'a> Integrator<'a> {
         depth: u32,
         beta: &SampledSpectrum,
         wl: &Wavelengths,
+        media: Media,
         counts: &mut RayCounts,
     ) -> SampledSpectrum {
         let m = &self.scene.materials[hit.material as usize];
@@ -147,12 +172,34 @@ impl<'a> Integrator<'a> {
         let front = ray.d.dot(hit.ng) < 0.0;
         let entering = front || m.two_sided;
         let (ng, ns) = if front { (hit.ng, hit.ns) } else { (-hit.ng, -hit.ns) };
-        let at = Local {
-            hit,
-            d: ray.d,
-            ng,
-            ns,
-            entering,
+        let at = Local { hit, d: ray.d, ng, ns };
+
+        // The media on the two sides of a transmissive surface. A surface of a medium
+        // nested inside one of higher priority is not there optically: the ray goes on.
+        let interface = if mt.transmission.is_zero() {
+            None
+        } else {
+            let mats = &self.scene.materials;
+            let id = hit.material;
+            let (child, real, incident, transmitted) = if front {
+                let inner = media.with(id);
+                (inner, inner.top(mats) == Some(id), media.top(mats), Some(id))
+            } else {
+                let outer = media.without(id);
+                let nested = media.contains(id) && media.top(mats) != Some(id);
+                (outer, !nested, Some(id), outer.top(mats))
+            };
+            if !real {
+                counts.refraction += 1;
+                let origin = spawn_origin(hit.p, hit.p_error, ng, ray.d);
+                return self.trace(&Ray::new(origin, ray.d), depth, beta, wl, child, counts);
+            }
+            let ior = |m: Option<u32>| m.map(|i| &mats[i as usize].ior);
+            Some(Interface {
+                incident: ior(incident),
+                transmitted: ior(transmitted),
+                media: child,
+            })
         };
 
         // Emitted light, I_E
@@ -178,7 +225,7 @@ impl<'a> Integrator<'a> {
         }
 
         // Weights of the reflected and refracted rays
-        let (k_r, k_t) = self.weights(&at, m, mt, wl);
+        let (k_r, k_t) = self.weights(&at, interface.as_ref(), mt, wl);
 
         // Reflected ray, K_S I_R
         let may_reflect = entering || self.mode == ShadingMode::Physical;
@@ -192,13 +239,13 @@ impl<'a> Integrator<'a> {
                 }
                 counts.reflection += 1;
                 let child = Ray::new(spawn_origin(hit.p, hit.p_error, ng, dir), dir);
-                l += k_r * self.trace(&child, depth + 1, &beta_r, wl, counts);
+                l += k_r * self.trace(&child, depth + 1, &beta_r, wl, media, counts);
             }
         }
 
         // Refracted ray(s), K_T I_T
-        if !k_t.is_zero() {
-            l += self.refracted(&at, m, &k_t, depth, beta, wl, counts);
+        if let Some(interface) = interface.as_ref().filter(|_| !k_t.is_zero()) {
+            l += self.refracted(&at, interface, &k_t, depth, beta, wl, counts);
         }
         l
     }
@@ -254,7 +301,8 @@ impl<'a> Integrator<'a> {
         f * intensity.get(wl) * s_l * inc.scale
     }
 
-    /// S_L: the product of K_T over every surface between the point and the light.
+    /// S_L: the product of K_T over every surface between the point and the light,
+    /// times the Beer–Lambert transmittance of each absorbing medium along the way.
     fn shadow(
         &self,
         at: &Local,
@@ -272,19 +320,38 @@ impl<'a> Integrator<'a> {
         };
         let mut s = SampledSpectrum::splat(1.0);
         let (materials, tables) = (&self.scene.materials, &self.materials);
-        let reached = self.scene.accel.shadow(&Ray::new(origin, inc.wi), tmax, counts, |mat| {
-            let m = &materials[mat as usize];
-            if m.is_opaque() {
-                return crate::accel::Crossing::Stop;
+        // Crossings of absorbing materials, to measure the path inside each.
+        let mut absorbing: Vec<(u32, Cross)> = Vec::new();
+        let reached = self
+            .scene
+            .accel
+            .shadow(&Ray::new(origin, inc.wi), tmax, counts, |mat, c| {
+                let m = &materials[mat as usize];
+                if m.is_opaque() {
+                    return crate::accel::Crossing::Stop;
+                }
+                let t = &tables[mat as usize];
+                s *= t.transmission.get(wl);
+                if !t.absorption.is_zero() {
+                    absorbing.push((mat, c));
+                }
+                if (*beta * s).max() < self.cutoff {
+                    crate::accel::Crossing::Stop
+                } else {
+                    crate::accel::Crossing::Continue
+                }
+            });
+        if !reached {
+            return SampledSpectrum::ZERO;
+        }
+        if !absorbing.is_empty() {
+            absorbing.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.t.total_cmp(&b.1.t)));
+            for group in absorbing.chunk_by(|a, b| a.0 == b.0) {
+                let length = inside_length(group.iter().map(|(_, c)| *c), tmax);
+                s *= (tables[group[0].0 as usize].absorption.get(wl) * -length).exp();
             }
-            s *= tables[mat as usize].transmission.get(wl);
-            if (*beta * s).max() < self.cutoff {
-                crate::accel::Crossing::Stop
-            } else {
-                crate::accel::Crossing::Continue
-            }
-        });
-        if reached { s } else { SampledSpectrum::ZERO }
+        }
+        s
     }
 
     /// The weights of the reflected and refracted rays: K_S and K_T (classic), or for a
@@ -292,17 +359,16 @@ impl<'a> Integrator<'a> {
     fn weights(
         &self,
         at: &Local,
-        m: &Material,
+        interface: Option<&Interface>,
         mt: &MaterialTables,
         wl: &Wavelengths,
     ) -> (SampledSpectrum, SampledSpectrum) {
-        let k_t = if mt.transmission.is_zero() {
-            SampledSpectrum::ZERO
-        } else {
-            mt.transmission.get(wl)
+        let k_t = match interface {
+            None => SampledSpectrum::ZERO,
+            Some(_) => mt.transmission.get(wl),
         };
-        match self.mode {
-            ShadingMode::Classic => {
+        match (self.mode, interface) {
+            (ShadingMode::Classic, _) => {
                 let k_s = if mt.specular.is_zero() {
                     SampledSpectrum::ZERO
                 } else {
@@ -310,69 +376,206 @@ impl<'a> Integrator<'a> {
                 };
                 (k_s, k_t)
             }
-            ShadingMode::Physical if k_t.is_zero() => (mt.specular.get(wl), k_t),
-            ShadingMode::Physical => {
+            (ShadingMode::Physical, None) => (mt.specular.get(wl), k_t),
+            (ShadingMode::Physical, Some(i)) => {
                 let cos_i = -at.d.dot(at.ns);
-                let eta = |n: f32| if at.entering { 1.0 / n } else { n };
-                let f = if DISPERSION && m.ior.is_dispersive() {
-                    SampledSpectrum::from_fn(|i| fresnel_dielectric(cos_i, eta(m.ior.eval(wl.lambda[i]))))
+                let f = if DISPERSION && i.dispersive() {
+                    SampledSpectrum::from_fn(|k| fresnel_dielectric(cos_i, i.eta(wl.lambda[k])))
                 } else {
-                    SampledSpectrum::splat(fresnel_dielectric(cos_i, eta(m.ior.eval(550.0))))
+                    SampledSpectrum::splat(fresnel_dielectric(cos_i, i.eta(550.0)))
                 };
                 (f, (SampledSpectrum::splat(1.0) - f) * k_t)
             }
         }
     }
 
-    /// K_T I_T: one refracted ray for a constant index or a single wavelength; one ray
-    /// per wavelength where the index varies with wavelength.
+    /// K_T I_T: one refracted ray for a constant index or a single wavelength; at a
+    /// dispersive interface, as the dispersion strategy says (docs/dispersion.md).
     #[allow(clippy::too_many_arguments)]
     fn refracted(
         &self,
         at: &Local,
-        m: &Material,
+        interface: &Interface,
         k_t: &SampledSpectrum,
         depth: u32,
         beta: &SampledSpectrum,
         wl: &Wavelengths,
         counts: &mut RayCounts,
     ) -> SampledSpectrum {
-        // eta = eta_i / eta_t; the solid–air side is picked by the sign of d·n.
-        let eta = |lambda: f32| {
-            let n = m.ior.eval(lambda);
-            if at.entering { 1.0 / n } else { n }
-        };
         let beta_t = *beta * *k_t;
         if !self.worth_tracing(&beta_t) {
             return SampledSpectrum::ZERO;
         }
-        let trace_one = |lambda: f32, beta_t: &SampledSpectrum, counts: &mut RayCounts| {
-            let dir = refract(at.d, at.ns, eta(lambda))?;
-            let origin = spawn_origin(at.hit.p, at.hit.p_error, at.ng, dir);
-            counts.refraction += 1;
-            Some(self.trace(&Ray::new(origin, dir), depth + 1, beta_t, wl, counts))
-        };
         let lanes = beta_t.nonzero_lanes();
-        if !DISPERSION || !m.ior.is_dispersive() || lanes == 1 {
+        if !DISPERSION || !interface.dispersive() || lanes == 1 {
             // The packet stays whole: one direction serves every wavelength.
             let lane = beta_t.0.iter().position(|v| *v != 0.0).unwrap_or(0);
-            return match trace_one(wl.lambda[lane], &beta_t, counts) {
-                Some(l) => *k_t * l,
+            return match refract(at.d, at.ns, interface.eta(wl.lambda[lane])) {
+                Some(dir) => *k_t * self.refracted_ray(at, interface, dir, depth, &beta_t, wl, counts),
                 None => SampledSpectrum::ZERO, // total internal reflection
             };
         }
-        // Split into single-wavelength rays, deterministically, lane by lane.
-        counts.splits += 1;
-        let mut out = SampledSpectrum::ZERO;
-        for i in 0..wl.n {
-            let beta_i = beta_t.only_lane(i);
-            if !self.worth_tracing(&beta_i) {
-                continue;
+        // Each wavelength's direction; None under total internal reflection.
+        let mut dirs = [None; MAX_WAVELENGTHS];
+        for (i, d) in dirs.iter_mut().enumerate().take(wl.n) {
+            if beta_t.0[i] != 0.0 {
+                *d = refract(at.d, at.ns, interface.eta(wl.lambda[i]));
             }
-            if let Some(l) = trace_one(wl.lambda[i], &beta_i, counts) {
-                out.0[i] = k_t.0[i] * l.0[i];
+        }
+        let mut out = SampledSpectrum::ZERO;
+        match self.dispersion {
+            Dispersion::Split => {
+                counts.splits += 1;
+                for i in 0..wl.n {
+                    let beta_i = beta_t.only_lane(i);
+                    if let (Some(dir), true) = (dirs[i], self.worth_tracing(&beta_i)) {
+                        let l = self.refracted_ray(at, interface, dir, depth, &beta_i, wl, counts);
+                        out.0[i] = k_t.0[i] * l.0[i];
+                    }
+                }
+            }
+            Dispersion::Hero => {
+                // One lane, chosen by a hash of where the packet is, carries the
+                // packet: its weight times the number of lanes keeps the estimate
+                // unbiased over the choice.
+                counts.splits += 1;
+                let active: Vec<usize> = (0..wl.n).filter(|&i| beta_t.0[i] != 0.0).collect();
+                let h = active[hash_point(at.hit.p) as usize % active.len()];
+                let scale = active.len() as f32;
+                let mut beta_h = beta_t.only_lane(h);
+                beta_h.0[h] *= scale;
+                if let Some(dir) = dirs[h] {
+                    let l = self.refracted_ray(at, interface, dir, depth, &beta_h, wl, counts);
+                    out.0[h] = k_t.0[h] * l.0[h] * scale;
+                }
+            }
+            Dispersion::Adaptive => {
+                self.adaptive(at, interface, &dirs, 0, wl.n, k_t, depth, &beta_t, wl, counts, &mut out);
             }
         }
         out
     }
+
+    /// Adaptive splitting over lanes `lo..hi`: one ray if every direction is within
+    /// the tolerance of the middle one's, else the two halves, down to single lanes.
+    #[allow(clippy::too_many_arguments)]
+    fn adaptive(
+        &self,
+        at: &Local,
+        interface: &Interface,
+        dirs: &[Option<Vec3A>; MAX_WAVELENGTHS],
+        lo: usize,
+        hi: usize,
+        k_t: &SampledSpectrum,
+        depth: u32,
+        beta_t: &SampledSpectrum,
+        wl: &Wavelengths,
+        counts: &mut RayCounts,
+        out: &mut SampledSpectrum,
+    ) {
+        // The lanes still carrying light here: not zero and not totally reflected.
+        let live = |i: usize| beta_t.0[i] != 0.0 && dirs[i].is_some();
+        let first = (lo..hi).find(|&i| live(i));
+        let Some(first) = first else { return };
+        let last = (lo..hi).rev().find(|&i| live(i)).unwrap_or(first);
+        let beta = SampledSpectrum::from_fn(|i| {
+            if (first..=last).contains(&i) && live(i) {
+                beta_t.0[i]
+            } else {
+                0.0
+            }
+        });
+        if !self.worth_tracing(&beta) {
+            return;
+        }
+        let mid = (first..=last)
+            .filter(|&i| live(i))
+            .nth(beta.nonzero_lanes() / 2)
+            .unwrap_or(first);
+        let centre = dirs[mid].unwrap_or_default();
+        // The chord |a − b| equals the angle between unit vectors to third order.
+        let together = (first..=last)
+            .filter(|&i| live(i))
+            .all(|i| (dirs[i].unwrap_or_default() - centre).length() <= 0.5 * self.tolerance);
+        if together || first == last {
+            let l = self.refracted_ray(at, interface, centre, depth, &beta, wl, counts);
+            for i in (first..=last).filter(|&i| live(i)) {
+                out.0[i] = k_t.0[i] * l.0[i];
+            }
+            return;
+        }
+        counts.splits += 1;
+        let half = first + (last + 1 - first) / 2;
+        self.adaptive(at, interface, dirs, first, half, k_t, depth, beta_t, wl, counts, out);
+        self.adaptive(at, interface, dirs, half, last + 1, k_t, depth, beta_t, wl, counts, out);
+    }
+
+    /// One refracted ray into the medium on the far side of `interface`.
+    #[allow(clippy::too_many_arguments)]
+    fn refracted_ray(
+        &self,
+        at: &Local,
+        interface: &Interface,
+        dir: Vec3A,
+        depth: u32,
+        beta: &SampledSpectrum,
+        wl: &Wavelengths,
+        counts: &mut RayCounts,
+    ) -> SampledSpectrum {
+        let origin = spawn_origin(at.hit.p, at.hit.p_error, at.ng, dir);
+        counts.refraction += 1;
+        self.trace(&Ray::new(origin, dir), depth + 1, beta, wl, interface.media, counts)
+    }
+}
+
+/// The two sides of a transmissive surface: the index where the ray comes from and
+/// where it goes (None is air, n = 1), and the media on the far side.
+struct Interface<'m> {
+    incident: Option<&'m Ior>,
+    transmitted: Option<&'m Ior>,
+    media: Media,
+}
+
+impl Interface<'_> {
+    /// η = η_i / η_t at `lambda`.
+    #[inline]
+    fn eta(&self, lambda: f32) -> f32 {
+        let n = |i: Option<&Ior>| i.map_or(1.0, |i| i.eval(lambda));
+        n(self.incident) / n(self.transmitted)
+    }
+
+    fn dispersive(&self) -> bool {
+        self.incident.is_some_and(Ior::is_dispersive) || self.transmitted.is_some_and(Ior::is_dispersive)
+    }
+}
+
+/// A well-mixed 32-bit hash of a point's bits, for choices that must be the same on
+/// every run.
+fn hash_point(p: Vec3A) -> u32 {
+    let mut h = 0x9e37_79b9_7f4a_7c15u64;
+    for v in p.to_array() {
+        h = (h ^ v.to_bits() as u64).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        h ^= h >> 31;
+    }
+    (h >> 32) as u32
+}
+
+/// The length of a ray inside one closed medium, from its crossings sorted by
+/// distance: inside from the start if the first crossing leaves, to `tmax` if the
+/// last one enters.
+fn inside_length(crossings: impl Iterator<Item = Cross>, tmax: f32) -> f32 {
+    let mut crossings = crossings.peekable();
+    let mut inside = crossings.peek().is_some_and(|c| !c.entering);
+    let (mut prev, mut length) = (0.0f32, 0.0f32);
+    for c in crossings {
+        if inside {
+            length += c.t - prev;
+        }
+        inside = c.entering;
+        prev = c.t;
+    }
+    if inside {
+        length += tmax - prev;
+    }
+    length
 }

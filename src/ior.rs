@@ -6,6 +6,9 @@
 //! - Sellmeier: `n² − 1 = Σ Bᵢ λ² / (λ² − Cᵢ)`,
 //!   `ior = { sellmeier = { b = [...], c = [...] } }` (Cᵢ in µm²);
 //! - tabulated: `ior = { samples = [[400, 1.53], [700, 1.51]] }` (nm, n), linear between;
+//! - the Abbe form artists know, `ior = { abbe = { nd = 1.5168, vd = 64.17 } }`: the
+//!   two-term Cauchy law `A + B/λ²` through n_d with the given V_d, as glTF's
+//!   KHR_materials_dispersion defines it;
 //! - a named glass from data/glass/catalogue.toml: `ior = "N-BK7"`.
 
 use crate::spectrum::interpolate;
@@ -31,6 +34,14 @@ pub const LAMBDA_F: f64 = 486.1327;
 pub const LAMBDA_C: f64 = 656.2725;
 
 impl Ior {
+    /// The two-term Cauchy law with index `nd` at the d line and Abbe number `vd`:
+    /// `B = (n_d − 1) / (V_d (λ_F⁻² − λ_C⁻²))`, `A = n_d − B/λ_d²` (λ in µm).
+    pub fn from_abbe(nd: f64, vd: f64) -> Ior {
+        let inv2 = |l: f64| 1.0 / (l * 1e-3 * l * 1e-3);
+        let b = (nd - 1.0) / (vd * (inv2(LAMBDA_F) - inv2(LAMBDA_C)));
+        Ior::Cauchy([nd - b * inv2(LAMBDA_D), b, 0.0])
+    }
+
     /// n at `lambda_nm`.
     #[inline]
     pub fn eval(&self, lambda_nm: f32) -> f32 {

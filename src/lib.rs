@@ -16,6 +16,7 @@ pub mod generate;
 pub mod geometry;
 pub mod integrator;
 pub mod ior;
+pub mod media;
 pub mod optics;
 pub mod output;
 pub mod pov;

@@ -29,6 +29,26 @@ pub struct RenderSettings {
     pub seed: u64,
     pub mode: ShadingMode,
     pub pixel_sampling: PixelSampling,
+    pub dispersion: Dispersion,
+    /// Adaptive splitting: the largest angle, in radians, between two wavelengths'
+    /// refracted directions that a packet may keep as one ray.
+    pub dispersion_tolerance: f32,
+}
+
+/// What a packet does at an interface whose index varies with wavelength
+/// (docs/dispersion.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Dispersion {
+    /// Stay together while every wavelength's refracted direction agrees within the
+    /// tolerance; otherwise split in halves, down to single wavelengths.
+    #[default]
+    Adaptive,
+    /// Always split into single-wavelength rays.
+    Split,
+    /// Keep one wavelength (the hero), its weight scaled by the packet's size, as
+    /// pbrt-v4 does: no splitting, but colour noise.
+    Hero,
 }
 
 /// Where in each pixel the camera rays go.
@@ -56,6 +76,9 @@ pub struct Overrides {
     pub mode: Option<ShadingMode>,
     /// Follow the SPD procedure: corner rays, depth 5, no adaptive cutoff.
     pub spd: bool,
+    pub dispersion: Option<Dispersion>,
+    /// Degrees; by default half the angle a pixel subtends.
+    pub dispersion_tolerance: Option<f64>,
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -66,6 +89,8 @@ pub enum SettingsError {
     TooManyWavelengths(u32),
     #[error("--cutoff must be a finite number at least 0, got {0}")]
     BadCutoff(f64),
+    #[error("--dispersion-tolerance must be a finite angle in degrees, at least 0, got {0}")]
+    BadTolerance(f64),
     #[error("--spd traces one ray per pixel corner; it takes no --spp")]
     SpdSpp,
     #[error("the image would have {0} pixels; at most 2^31 are supported")]
@@ -118,6 +143,11 @@ impl RenderSettings {
         if !(cutoff.is_finite() && cutoff >= 0.0) {
             return Err(SettingsError::BadCutoff(cutoff));
         }
+        let tolerance = match o.dispersion_tolerance.or(defaults.dispersion_tolerance.map(|t| t.0)) {
+            Some(t) if !(t.is_finite() && t >= 0.0) => return Err(SettingsError::BadTolerance(t)),
+            Some(t) => t.to_radians() as f32,
+            None => 0.5 * scene.camera.with_resolution(width, height).pixel_angle(),
+        };
         Ok(RenderSettings {
             width,
             height,
@@ -133,6 +163,8 @@ impl RenderSettings {
             } else {
                 PixelSampling::Jittered
             },
+            dispersion: o.dispersion.or(defaults.dispersion).unwrap_or_default(),
+            dispersion_tolerance: tolerance,
         })
     }
 }

@@ -331,10 +331,13 @@ fn physical_dielectrics_conserve_energy_in_a_white_furnace() {
     // sphere must vanish into a background of radiance 1, dispersive or not.
     for ior in ["1.5", "\"N-SF11\""] {
         let s = furnace(ior);
+        // Always split: a packet kept together follows one direction, which can trap
+        // a wavelength near the critical angle (docs/dispersion.md).
         let deep = Overrides {
             sampling: Some(WavelengthSampling::Quadrature),
             max_depth: Some(24),
             cutoff: Some(0.0),
+            dispersion: Some(snell::settings::Dispersion::Split),
             ..Default::default()
         };
         let r = render_with(&s, deep.clone());

@@ -4,7 +4,7 @@ use crate::colour::ColourSpace;
 use crate::output::{ExrWriter, FilmJsonWriter, ImageInfo, ImageWriter, OutputError, PngWriter, write_atomically};
 use crate::render::render;
 use crate::scene::{Scene, ShadingMode};
-use crate::settings::{Overrides, RenderSettings};
+use crate::settings::{Dispersion, Overrides, RenderSettings};
 use crate::spectrum::WavelengthSampling;
 use crate::stats::Report;
 use anyhow::{Context, Result, bail};
@@ -59,6 +59,13 @@ pub struct RenderArgs {
     /// Also write every pixel's XYZ and RGBA as JSON here (for tests and debugging).
     #[arg(long, value_name = "OUT.json")]
     pub film_json: Option<PathBuf>,
+    /// What a packet does at a dispersive interface [default: adaptive].
+    #[arg(long, value_enum)]
+    pub dispersion: Option<Dispersion>,
+    /// Adaptive dispersion: degrees within which a packet's refracted directions
+    /// stay one ray [default: half a pixel's angle].
+    #[arg(long, value_name = "DEG")]
+    pub dispersion_tolerance: Option<f64>,
     /// Follow the SPD procedure: one ray per pixel corner averaged into pixels,
     /// depth 5, no adaptive cutoff, classic shading.
     #[arg(long, conflicts_with = "spp")]
@@ -107,6 +114,8 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         seed: args.seed,
         mode: args.mode,
         spd: args.spd,
+        dispersion: args.dispersion,
+        dispersion_tolerance: args.dispersion_tolerance,
     };
     let settings = RenderSettings::for_scene(&overrides, &scene)?;
     let preprocess = pre_start.elapsed();

@@ -8,7 +8,7 @@
 //! The hit point is then re-projected onto the surface in f64, so its error is the
 //! rounding to f32 plus a few ulps of the surface's own size.
 
-use super::{Ray, SurfaceHit, gamma};
+use super::{Cross, Ray, SurfaceHit, gamma};
 use glam::{DVec3, Vec3A};
 
 #[derive(Clone, Debug)]
@@ -71,7 +71,7 @@ impl Cone {
     // Not inlined, so that profiles can tell primitive tests from traversal
     // (docs/spd.md); the call costs nothing measurable.
     #[inline(never)]
-    pub fn crossings(&self, ray: &Ray, tmax: f32) -> [Option<f32>; 2] {
+    pub fn crossings(&self, ray: &Ray, tmax: f32) -> [Option<Cross>; 2] {
         let o = ray.o.as_dvec3() - self.base;
         let d = ray.d.as_dvec3();
         let (oz, dz) = (o.dot(self.axis), d.dot(self.axis));
@@ -97,7 +97,7 @@ impl Cone {
             let (x, y) = if q == 0.0 { (0.0, 0.0) } else { (q / a, c / q) };
             (x.min(y), x.max(y))
         };
-        let keep = |t: f64| -> Option<f32> {
+        let keep = |t: f64| -> Option<Cross> {
             if !(t > 0.0 && t < tmax as f64) {
                 return None;
             }
@@ -105,16 +105,14 @@ impl Cone {
             if !(0.0..=self.height).contains(&z) {
                 return None;
             }
-            if self.inside_only {
-                // The gradient of |q|² − r², which points out; keep inward-facing hits.
-                let q = op + dp * t;
-                let r = r0 + dr * t;
-                let n = q - self.axis * (r * self.slope);
-                if n.dot(d) < 0.0 {
-                    return None;
-                }
+            // The gradient of |q|² − r², which points out.
+            let q = op + dp * t;
+            let r = r0 + dr * t;
+            let entering = (q - self.axis * (r * self.slope)).dot(d) < 0.0;
+            if self.inside_only && entering {
+                return None;
             }
-            Some(t as f32)
+            Some(Cross { t: t as f32, entering })
         };
         let (a, b) = (keep(t0), keep(t1));
         if a.is_none() { [b, None] } else { [a, b] }
@@ -123,7 +121,7 @@ impl Cone {
     /// The nearest crossing in `(0, tmax)`.
     #[inline]
     pub fn intersect(&self, ray: &Ray, tmax: f32) -> Option<f32> {
-        self.crossings(ray, tmax)[0]
+        self.crossings(ray, tmax)[0].map(|c| c.t)
     }
 
     /// The surface at distance `t` along `ray`.

@@ -55,6 +55,14 @@ pub struct SurfaceHit {
     pub material: u32,
 }
 
+/// One place where a ray crosses a surface: the distance, and whether the ray goes
+/// in there (against the outward normal).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cross {
+    pub t: f32,
+    pub entering: bool,
+}
+
 /// The primitives the BVH holds.
 #[derive(Clone, Debug)]
 pub enum Primitive {

@@ -8,7 +8,7 @@
 //! from the sphere; the hit point is re-projected onto the surface and its error
 //! bounded by γ₅|p − c| (pbrt-v4 §6.8.5).
 
-use super::{Ray, SurfaceHit, Transform, gamma};
+use super::{Cross, Ray, SurfaceHit, Transform, gamma};
 use glam::Vec3A;
 
 #[derive(Clone, Debug)]
@@ -97,24 +97,21 @@ impl Sphere {
         }
     }
 
-    /// Up to two crossings in `(0, tmax)`, nearest first.
+    /// Up to two crossings in `(0, tmax)`: where the ray enters, then where it leaves.
     // Not inlined, so that profiles can tell primitive tests from traversal
     // (docs/spd.md); the call costs nothing measurable.
     #[inline(never)]
-    pub fn crossings(&self, ray: &Ray, tmax: f32) -> [Option<f32>; 2] {
+    pub fn crossings(&self, ray: &Ray, tmax: f32) -> [Option<Cross>; 2] {
         let (o, d, scale) = self.local_ray(ray);
         match self.roots(o, d) {
             None => [None, None],
             Some((t0, t1)) => {
-                let ok = |t: f32| {
+                let ok = |t: f32, entering: bool| {
                     let t = t * scale;
-                    (t > 0.0 && t < tmax).then_some(t)
+                    (t > 0.0 && t < tmax).then_some(Cross { t, entering })
                 };
-                if self.inside_only {
-                    [ok(t1), None]
-                } else {
-                    [ok(t0), ok(t1)]
-                }
+                let enter = if self.inside_only { None } else { ok(t0, true) };
+                [enter, ok(t1, false)]
             }
         }
     }
@@ -123,7 +120,7 @@ impl Sphere {
     #[inline]
     pub fn intersect(&self, ray: &Ray, tmax: f32) -> Option<f32> {
         let [a, b] = self.crossings(ray, tmax);
-        a.or(b)
+        a.or(b).map(|c| c.t)
     }
 
     /// The surface at distance `t` along `ray`.

@@ -157,6 +157,20 @@ impl Triangle {
         }
     }
 
+    /// True when `d` goes against the triangle's outward side: its winding normal, or
+    /// for a smooth triangle the side its vertex normals point to.
+    pub fn faces(&self, d: Vec3A, normals: &[[Vec3A; 3]]) -> bool {
+        let [p0, p1, p2] = self.p;
+        let mut ng = (p1 - p0).cross(p2 - p0);
+        if let Some(i) = self.normals {
+            let [n0, n1, n2] = normals[i as usize];
+            if (n0 + n1 + n2).dot(ng) < 0.0 {
+                ng = -ng;
+            }
+        }
+        d.dot(ng) < 0.0
+    }
+
     pub fn bounds(&self) -> (Vec3A, Vec3A) {
         let [a, b, c] = self.p;
         (a.min(b).min(c), a.max(b).max(c))

@@ -223,7 +223,34 @@ fn material(ctx: &Ctx, def: &MaterialDef) -> Result<Material, String> {
         transmission: refl(&def.transmission, "transmission")?,
         ior: def.ior.as_ref().map_or(Ior::Constant(1.0), |i| i.0.clone()),
         two_sided: false,
+        absorption: absorption(ctx, def)?,
+        priority: def.priority.unwrap_or(0),
     })
+}
+
+/// σ_a, given directly or as the transmittance T seen through a distance d:
+/// σ_a = −ln T / d.
+fn absorption(ctx: &Ctx, def: &MaterialDef) -> Result<Spectrum, String> {
+    match (&def.absorption, &def.transmittance, def.transmittance_distance) {
+        (None, None, None) => Ok(Spectrum::ZERO),
+        (Some(a), None, None) => spectrum(ctx, a, SpectrumKind::Reflectance).map_err(|m| format!("absorption: {m}")),
+        (None, Some(t), Some(d)) => {
+            let t = spectrum(ctx, t, SpectrumKind::Reflectance).map_err(|m| format!("transmittance: {m}"))?;
+            if t.min_value() <= 0.0 || t.max_value() > 1.0 {
+                return Err(format!(
+                    "transmittance must lie in (0, 1] at every wavelength, found {} to {}",
+                    t.min_value(),
+                    t.max_value()
+                ));
+            }
+            let d = d.0;
+            Ok(Spectrum::from_fn(|l| -(t.eval(l as f32) as f64).ln() / d))
+        }
+        (None, Some(_), None) | (None, None, Some(_)) => {
+            Err("transmittance and transmittance_distance go together".into())
+        }
+        _ => Err("give absorption, or transmittance with transmittance_distance, not both".into()),
+    }
 }
 
 fn light(ctx: &Ctx, def: &LightDef) -> Result<Light, String> {

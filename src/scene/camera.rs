@@ -53,6 +53,11 @@ impl Camera {
         }
     }
 
+    /// The angle, in radians, one pixel subtends at the centre of the image.
+    pub fn pixel_angle(&self) -> f32 {
+        2.0 * (self.tan_half / self.height as f32).atan()
+    }
+
     /// The ray through film position `(x, y)` in pixels: (0, 0) is the top-left
     /// corner of the image, (width, height) the bottom-right.
     #[inline]

@@ -93,6 +93,9 @@ pub struct RenderDef {
     pub cutoff: Option<NonNegative>,
     pub mode: Option<ShadingMode>,
     pub seed: Option<u64>,
+    pub dispersion: Option<crate::settings::Dispersion>,
+    /// Degrees.
+    pub dispersion_tolerance: Option<NonNegative>,
 }
 
 /// Which form of the shading equation to evaluate (docs/shading.md).
@@ -127,6 +130,12 @@ pub struct MaterialDef {
     pub exponent: Option<NonNegative>,
     pub transmission: Option<SpectrumDef>,
     pub ior: Option<IorDef>,
+    /// σ_a per unit length (Beer–Lambert).
+    pub absorption: Option<SpectrumDef>,
+    /// The colour seen through `transmittance_distance` of the material.
+    pub transmittance: Option<SpectrumDef>,
+    pub transmittance_distance: Option<Positive>,
+    pub priority: Option<i32>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -347,6 +356,14 @@ struct IorTable {
     cauchy: Option<Vec<Real>>,
     sellmeier: Option<SellmeierDef>,
     samples: Option<Vec<[Real; 2]>>,
+    abbe: Option<AbbeDef>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AbbeDef {
+    nd: Real,
+    vd: Real,
 }
 
 #[derive(Deserialize)]
@@ -364,7 +381,7 @@ impl<'de> Deserialize<'de> for IorDef {
             type Value = IorDef;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
                 f.write_str(
-                    "an index of refraction: a number, a glass name, or a table with cauchy, sellmeier or samples",
+                    "an index of refraction: a number, a glass name, or a table with cauchy, sellmeier, samples or abbe",
                 )
             }
             fn visit_i64<E: de::Error>(self, v: i64) -> Result<IorDef, E> {
@@ -390,33 +407,42 @@ impl<'de> Deserialize<'de> for IorDef {
             }
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<IorDef, A::Error> {
                 let t = IorTable::deserialize(de::value::MapAccessDeserializer::new(map))?;
-                let ior = match (t.cauchy, t.sellmeier, t.samples) {
-                    (Some(c), None, None) if (1..=3).contains(&c.len()) => {
+                let ior = match (t.cauchy, t.sellmeier, t.samples, t.abbe) {
+                    (None, None, None, Some(a)) => {
+                        if !(a.nd.0 >= 1.0 && a.vd.0 > 0.0) {
+                            return Err(de::Error::custom(format!(
+                                "abbe needs nd >= 1 and vd > 0, found nd = {} and vd = {}",
+                                a.nd.0, a.vd.0
+                            )));
+                        }
+                        Ior::from_abbe(a.nd.0, a.vd.0)
+                    }
+                    (Some(c), None, None, None) if (1..=3).contains(&c.len()) => {
                         let mut k = [0.0; 3];
                         for (i, v) in c.iter().enumerate() {
                             k[i] = v.0;
                         }
                         Ior::Cauchy(k)
                     }
-                    (Some(_), None, None) => {
+                    (Some(_), None, None, None) => {
                         return Err(de::Error::custom("cauchy takes 1 to 3 coefficients [A, B, C]"));
                     }
-                    (None, Some(s), None) if s.b.len() == s.c.len() && !s.b.is_empty() => {
+                    (None, Some(s), None, None) if s.b.len() == s.c.len() && !s.b.is_empty() => {
                         Ior::Sellmeier(s.b.iter().zip(&s.c).map(|(b, c)| (b.0, c.0)).collect())
                     }
-                    (None, Some(_), None) => {
+                    (None, Some(_), None, None) => {
                         return Err(de::Error::custom(
                             "sellmeier needs b and c lists of the same, non-zero length",
                         ));
                     }
-                    (None, None, Some(s)) => {
+                    (None, None, Some(s), None) => {
                         let samples: Vec<(f64, f64)> = s.iter().map(|[l, n]| (l.0, n.0)).collect();
                         check_samples(&samples, "ior").map_err(de::Error::custom)?;
                         Ior::Tabulated(samples)
                     }
                     _ => {
                         return Err(de::Error::custom(
-                            "an ior table takes exactly one of cauchy, sellmeier, samples",
+                            "an ior table takes exactly one of cauchy, sellmeier, samples, abbe",
                         ));
                     }
                 };

@@ -10,6 +10,11 @@
 //! exponent = 64                 # n, the Phong exponent (default 1)
 //! transmission = 0.9            # K_T
 //! ior = "N-BK7"                 # default 1
+//! absorption = 0.2              # σ_a per unit length inside (Beer–Lambert), default 0
+//! # or, instead of absorption, the colour seen through a given thickness:
+//! # transmittance = { rgb = [0.9, 0.3, 0.2] }
+//! # transmittance_distance = 2
+//! priority = 0                  # nesting: the higher medium wins where media overlap
 //! ```
 
 use crate::ior::Ior;
@@ -27,6 +32,10 @@ pub struct Material {
     /// Both sides are fronts: a hit from behind is shaded as one from outside, with
     /// the normal turned to the ray (NFF's opaque surfaces; SPD's teapot).
     pub two_sided: bool,
+    /// Beer–Lambert absorption coefficient σ_a per unit length, inside the material.
+    pub absorption: Spectrum,
+    /// Which medium wins where media overlap (src/media.rs); higher wins.
+    pub priority: i32,
 }
 
 impl Material {

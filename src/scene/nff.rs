@@ -576,6 +576,8 @@ fn material(s: &Surface) -> Material {
         transmission: Spectrum::Constant(s.t),
         ior: Ior::Constant(if s.t > 0.0 { s.ior } else { 1.0 }),
         two_sided: s.t == 0.0,
+        absorption: Spectrum::ZERO,
+        priority: 0,
     }
 }
 

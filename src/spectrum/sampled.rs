@@ -43,6 +43,12 @@ impl SampledSpectrum {
         self.0.iter().filter(|v| **v != 0.0).count()
     }
 
+    /// e^x lane by lane (Beer–Lambert attenuation).
+    #[inline]
+    pub fn exp(&self) -> Self {
+        Self(self.0.map(f32::exp))
+    }
+
     /// This spectrum with every lane but `lane` set to zero.
     #[inline]
     pub fn only_lane(&self, lane: usize) -> Self {
