@@ -426,9 +426,9 @@ impl<'a> Integrator<'a> {
         match self.dispersion {
             Dispersion::Split => {
                 counts.splits += 1;
-                for i in 0..wl.n {
+                for (i, dir) in dirs.iter().enumerate().take(wl.n) {
                     let beta_i = beta_t.only_lane(i);
-                    if let (Some(dir), true) = (dirs[i], self.worth_tracing(&beta_i)) {
+                    if let (Some(dir), true) = (*dir, self.worth_tracing(&beta_i)) {
                         let l = self.refracted_ray(at, interface, dir, depth, &beta_i, wl, counts);
                         out.0[i] = k_t.0[i] * l.0[i];
                     }
