@@ -2,6 +2,7 @@
 
 mod cli; // every example scene renders; bad scene files are rejected cleanly; determinism
 mod common; // shared helpers: scenes from text, renders, the CLI binary
+mod dispersion; // Abbe form, F/C lines, prism deviation, slab energy, TIR in a packet, adaptive convergence, media, Beer–Lambert
 mod docs; // every TOML snippet in docs/scene-format.md parses
 mod nff; // NFF entities and errors, cones, concave polygons, exact SPD statistics, the SPD scenes
 mod optics; // Snell's law per wavelength, total internal reflection, Fresnel
