@@ -199,13 +199,13 @@ fn a_thin_line_seen_through_a_prism_lands_where_snells_law_says() {
                 ours.push(x as f64);
             }
             let d0 = (ray.d.x as f64, ray.d.z as f64);
-            if let Some((lx, d1)) = landing_x((ray.o.x as f64, ray.o.z as f64), d0, n) {
-                if (lx - STRIP_X as f64).abs() <= STRIP_HALF as f64 {
-                    expected.push(x as f64);
-                    // The deviation: the angle between the ray's first and last directions.
-                    let len = (d0.0 * d0.0 + d0.1 * d0.1).sqrt() * (d1.0 * d1.0 + d1.1 * d1.1).sqrt();
-                    deviation.push(((d0.0 * d1.0 + d0.1 * d1.1) / len).clamp(-1.0, 1.0).acos());
-                }
+            if let Some((lx, d1)) = landing_x((ray.o.x as f64, ray.o.z as f64), d0, n)
+                && (lx - STRIP_X as f64).abs() <= STRIP_HALF as f64
+            {
+                expected.push(x as f64);
+                // The deviation: the angle between the ray's first and last directions.
+                let len = (d0.0 * d0.0 + d0.1 * d0.1).sqrt() * (d1.0 * d1.0 + d1.1 * d1.1).sqrt();
+                deviation.push(((d0.0 * d1.0 + d0.1 * d1.1) / len).clamp(-1.0, 1.0).acos());
             }
         }
         assert!(
