@@ -1,0 +1,139 @@
+//! Time against error of the three dispersion strategies (docs/dispersion.md).
+//!
+//! For each dispersive example scene, at 160 × 120 and 4 samples per pixel:
+//! - a 1 nm reference: at exactly the pixel positions the renderer uses, every
+//!   wavelength from 360 to 830 nm at 1 nm (471, trapezoid weights), always split;
+//! - renders with adaptive splitting (the default tolerance, half a pixel's angle),
+//!   always-split and hero termination, at the default 16 stratified wavelengths, at
+//!   4 and 16 spp;
+//! - the same scene with every index replaced by its constant n_d: the time the
+//!   scene would take with no dispersion.
+//!
+//! The error is CIEDE2000 per pixel against the reference (the 16 spp renders against
+//! a 16 spp reference). Times are medians of 3 renders. Run:
+//! `cargo bench --bench dispersion [-- --quick]`; prints CSV on stdout.
+
+use rayon::prelude::*;
+use snell::colour::delta_e2000;
+use snell::integrator::{Integrator, RayCounts};
+use snell::ior::{Ior, LAMBDA_D};
+use snell::render::render;
+use snell::sampler::{SampleRng, strata};
+use snell::scene::Scene;
+use snell::settings::{Dispersion, Overrides, RenderSettings};
+use snell::spectrum::{Wavelengths, cie_y_integral, cmf_at};
+use std::path::Path;
+
+const W: u32 = 160;
+const H: u32 = 120;
+
+fn overrides(spp: u32, dispersion: Dispersion) -> Overrides {
+    Overrides {
+        width: Some(W),
+        height: Some(H),
+        spp: Some(spp),
+        dispersion: Some(dispersion),
+        seed: Some(7),
+        ..Default::default()
+    }
+}
+
+/// The 1 nm reference at the renderer's own pixel sample positions.
+fn reference(scene: &Scene, spp: u32) -> Vec<[f64; 3]> {
+    let set = RenderSettings::for_scene(&overrides(spp, Dispersion::Split), scene).unwrap();
+    let integrator = Integrator::new(scene, &set);
+    let camera = scene.camera.with_resolution(W, H);
+    let norm = 1.0 / cie_y_integral();
+    let lambdas: Vec<f32> = (360..=830).map(|l| l as f32).collect();
+    let packets: Vec<Wavelengths> = lambdas
+        .chunks(32)
+        .map(|chunk| {
+            Wavelengths::new(chunk, |_, l| {
+                let end = l == 360.0 || l == 830.0;
+                cmf_at(l).map(|c| (c * norm * if end { 0.5 } else { 1.0 }) as f32)
+            })
+        })
+        .collect();
+    let (nx, ny) = strata(spp);
+    (0..H)
+        .into_par_iter()
+        .flat_map_iter(|y| {
+            let mut row = Vec::with_capacity(W as usize);
+            for x in 0..W {
+                let pixel = y as u64 * W as u64 + x as u64;
+                let mut sum = [0.0f64; 3];
+                for s in 0..spp {
+                    // The same draws, in the same order, as render::render.
+                    let mut rng = SampleRng::new(set.seed, pixel, s as u64);
+                    let (sx, sy) = (s % nx, s / nx);
+                    let fx = x as f32 + (sx as f32 + rng.uniform()) / nx as f32;
+                    let fy = y as f32 + (sy as f32 + rng.uniform()) / ny as f32;
+                    let ray = camera.ray(fx, fy);
+                    for wl in &packets {
+                        let (l, _) = integrator.camera_ray(&ray, wl, &mut RayCounts::default());
+                        let xyz = wl.to_xyz(&l);
+                        for c in 0..3 {
+                            sum[c] += xyz[c];
+                        }
+                    }
+                }
+                row.push(sum.map(|v| v / spp as f64));
+            }
+            row
+        })
+        .collect()
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes");
+    let scenes = if quick {
+        vec!["prism"]
+    } else {
+        vec!["prism", "gem", "checker_sphere"]
+    };
+    println!("scene,strategy,spp,seconds,refraction_rays,splits,mean_de2000,p95_de2000,time_vs_constant_ior");
+    for name in scenes {
+        let scene = Scene::load(&data.join(format!("{name}.toml"))).unwrap();
+        let mut constant = Scene::load(&data.join(format!("{name}.toml"))).unwrap();
+        for m in &mut constant.materials {
+            m.ior = Ior::Constant(m.ior.eval_f64(LAMBDA_D) as f32);
+        }
+        let time = |s: &Scene, o: &Overrides| {
+            let set = RenderSettings::for_scene(o, s).unwrap();
+            let mut runs: Vec<(f64, snell::render::Rendered)> = (0..3)
+                .map(|_| {
+                    let r = render(s, &set, &|| {});
+                    (r.trace_time.as_secs_f64(), r)
+                })
+                .collect();
+            runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+            runs.swap_remove(1)
+        };
+        for spp in [4u32, 16] {
+            let reference = reference(&scene, spp);
+            let (t_const, _) = time(&constant, &overrides(spp, Dispersion::Adaptive));
+            println!("{name},constant-ior,{spp},{t_const:.4},,,,,1.00");
+            for strategy in [Dispersion::Adaptive, Dispersion::Split, Dispersion::Hero] {
+                let (t, r) = time(&scene, &overrides(spp, strategy));
+                let mut de: Vec<f64> = r
+                    .film
+                    .xyz
+                    .iter()
+                    .zip(&reference)
+                    .map(|(a, b)| delta_e2000(*a, *b))
+                    .collect();
+                let mean = de.iter().sum::<f64>() / de.len() as f64;
+                de.sort_by(f64::total_cmp);
+                let p95 = de[de.len() * 95 / 100];
+                println!(
+                    "{name},{},{spp},{t:.4},{},{},{mean:.4},{p95:.4},{:.2}",
+                    format!("{strategy:?}").to_lowercase(),
+                    r.counts.refraction,
+                    r.counts.splits,
+                    t / t_const
+                );
+            }
+        }
+    }
+}
