@@ -13,13 +13,14 @@
 //! - S_L multiplies the K_T of every surface a shadow ray crosses; an opaque one ends it.
 
 use crate::geometry::{Cross, Ray, SurfaceHit, spawn_origin};
-use crate::ior::Ior;
 use crate::media::Media;
 use crate::optics::{fresnel_dielectric, reflect, refract};
 use crate::scene::{Incident, Material, Scene, ShadingMode};
 use crate::settings::Dispersion;
 use crate::settings::RenderSettings;
-use crate::spectrum::{MAX_WAVELENGTHS, SampledSpectrum, Spectrum, Tabulated, WavelengthSampler, Wavelengths};
+use crate::spectrum::{
+    MAX_WAVELENGTHS, SampledSpectrum, Spectrum, Tabulated, TabulatedIor, WavelengthSampler, Wavelengths,
+};
 pub use crate::stats::RayCounts;
 use glam::Vec3A;
 use std::f32::consts::PI;
@@ -57,6 +58,7 @@ struct MaterialTables {
     transmission: Tabulated,
     /// Beer–Lambert σ_a per unit length.
     absorption: Tabulated,
+    ior: TabulatedIor,
 }
 
 /// The geometry of one shading point, normals turned toward the incoming ray.
@@ -82,6 +84,7 @@ impl<'a> Integrator<'a> {
                 specular: tab(&m.specular),
                 transmission: tab(&m.transmission),
                 absorption: tab(&m.absorption),
+                ior: TabulatedIor::new(&m.ior, &sampler),
             })
             .collect();
         let lights = scene.lights.iter().map(|l| tab(&l.intensity)).collect();
@@ -194,10 +197,21 @@ impl<'a> Integrator<'a> {
                 let origin = spawn_origin(hit.p, hit.p_error, ng, ray.d);
                 return self.trace(&Ray::new(origin, ray.d), depth, beta, wl, child, counts);
             }
-            let ior = |m: Option<u32>| m.map(|i| &mats[i as usize].ior);
+            // η = η_i / η_t per wavelength (air, n = 1, where there is no medium).
+            let n = |m: Option<u32>| m.map(|i| self.materials[i as usize].ior.get(wl));
+            let dispersive = [incident, transmitted]
+                .iter()
+                .flatten()
+                .any(|i| self.materials[*i as usize].ior.is_dispersive());
+            let eta = match (n(incident), n(transmitted)) {
+                (Some(a), Some(b)) => a / b,
+                (Some(a), None) => a,
+                (None, Some(b)) => SampledSpectrum::splat(1.0) / b,
+                (None, None) => SampledSpectrum::splat(1.0),
+            };
             Some(Interface {
-                incident: ior(incident),
-                transmitted: ior(transmitted),
+                eta,
+                dispersive,
                 media: child,
             })
         };
@@ -379,10 +393,10 @@ impl<'a> Integrator<'a> {
             (ShadingMode::Physical, None) => (mt.specular.get(wl), k_t),
             (ShadingMode::Physical, Some(i)) => {
                 let cos_i = -at.d.dot(at.ns);
-                let f = if DISPERSION && i.dispersive() {
-                    SampledSpectrum::from_fn(|k| fresnel_dielectric(cos_i, i.eta(wl.lambda[k])))
+                let f = if DISPERSION && i.dispersive {
+                    SampledSpectrum::from_fn(|k| fresnel_dielectric(cos_i, i.eta.0[k]))
                 } else {
-                    SampledSpectrum::splat(fresnel_dielectric(cos_i, i.eta(550.0)))
+                    SampledSpectrum::splat(fresnel_dielectric(cos_i, i.eta.0[0]))
                 };
                 (f, (SampledSpectrum::splat(1.0) - f) * k_t)
             }
@@ -407,10 +421,10 @@ impl<'a> Integrator<'a> {
             return SampledSpectrum::ZERO;
         }
         let lanes = beta_t.nonzero_lanes();
-        if !DISPERSION || !interface.dispersive() || lanes == 1 {
+        if !DISPERSION || !interface.dispersive || lanes == 1 {
             // The packet stays whole: one direction serves every wavelength.
             let lane = beta_t.0.iter().position(|v| *v != 0.0).unwrap_or(0);
-            return match refract(at.d, at.ns, interface.eta(wl.lambda[lane])) {
+            return match refract(at.d, at.ns, interface.eta.0[lane]) {
                 Some(dir) => *k_t * self.refracted_ray(at, interface, dir, depth, &beta_t, wl, counts),
                 None => SampledSpectrum::ZERO, // total internal reflection
             };
@@ -419,7 +433,7 @@ impl<'a> Integrator<'a> {
         let mut dirs = [None; MAX_WAVELENGTHS];
         for (i, d) in dirs.iter_mut().enumerate().take(wl.n) {
             if beta_t.0[i] != 0.0 {
-                *d = refract(at.d, at.ns, interface.eta(wl.lambda[i]));
+                *d = refract(at.d, at.ns, interface.eta.0[i]);
             }
         }
         let mut out = SampledSpectrum::ZERO;
@@ -450,64 +464,43 @@ impl<'a> Integrator<'a> {
                 }
             }
             Dispersion::Adaptive => {
-                self.adaptive(at, interface, &dirs, 0, wl.n, k_t, depth, &beta_t, wl, counts, &mut out);
+                // The wavelengths still carrying light: not zero, not totally reflected.
+                let mut live = [0usize; MAX_WAVELENGTHS];
+                let mut m = 0;
+                for (i, d) in dirs.iter().enumerate().take(wl.n) {
+                    if d.is_some() && beta_t.0[i] != 0.0 {
+                        live[m] = i;
+                        m += 1;
+                    }
+                }
+                // Greedy groups in wavelength order: a group takes wavelengths while
+                // their directions stay within the tolerance of its first (the chord
+                // equals the angle to third order). Directions move monotonically with
+                // the index, so this is the fewest groups whose spread is within it.
+                let dir = |k: usize| dirs[live[k]].unwrap_or_default();
+                let (mut start, mut groups) = (0, 0);
+                while start < m {
+                    let mut end = start + 1;
+                    while end < m && (dir(end) - dir(start)).length() <= self.tolerance {
+                        end += 1;
+                    }
+                    let group = &live[start..end];
+                    let beta = SampledSpectrum::from_fn(|i| if group.contains(&i) { beta_t.0[i] } else { 0.0 });
+                    if self.worth_tracing(&beta) {
+                        // The middle wavelength's direction carries the group.
+                        let centre = dir((start + end - 1) / 2);
+                        let l = self.refracted_ray(at, interface, centre, depth, &beta, wl, counts);
+                        for &i in group {
+                            out.0[i] = k_t.0[i] * l.0[i];
+                        }
+                    }
+                    groups += 1;
+                    start = end;
+                }
+                counts.splits += (groups > 1) as u64;
             }
         }
         out
-    }
-
-    /// Adaptive splitting over lanes `lo..hi`: one ray if every direction is within
-    /// the tolerance of the middle one's, else the two halves, down to single lanes.
-    #[allow(clippy::too_many_arguments)]
-    fn adaptive(
-        &self,
-        at: &Local,
-        interface: &Interface,
-        dirs: &[Option<Vec3A>; MAX_WAVELENGTHS],
-        lo: usize,
-        hi: usize,
-        k_t: &SampledSpectrum,
-        depth: u32,
-        beta_t: &SampledSpectrum,
-        wl: &Wavelengths,
-        counts: &mut RayCounts,
-        out: &mut SampledSpectrum,
-    ) {
-        // The lanes still carrying light here: not zero and not totally reflected.
-        let live = |i: usize| beta_t.0[i] != 0.0 && dirs[i].is_some();
-        let first = (lo..hi).find(|&i| live(i));
-        let Some(first) = first else { return };
-        let last = (lo..hi).rev().find(|&i| live(i)).unwrap_or(first);
-        let beta = SampledSpectrum::from_fn(|i| {
-            if (first..=last).contains(&i) && live(i) {
-                beta_t.0[i]
-            } else {
-                0.0
-            }
-        });
-        if !self.worth_tracing(&beta) {
-            return;
-        }
-        let mid = (first..=last)
-            .filter(|&i| live(i))
-            .nth(beta.nonzero_lanes() / 2)
-            .unwrap_or(first);
-        let centre = dirs[mid].unwrap_or_default();
-        // The chord |a − b| equals the angle between unit vectors to third order.
-        let together = (first..=last)
-            .filter(|&i| live(i))
-            .all(|i| (dirs[i].unwrap_or_default() - centre).length() <= 0.5 * self.tolerance);
-        if together || first == last {
-            let l = self.refracted_ray(at, interface, centre, depth, &beta, wl, counts);
-            for i in (first..=last).filter(|&i| live(i)) {
-                out.0[i] = k_t.0[i] * l.0[i];
-            }
-            return;
-        }
-        counts.splits += 1;
-        let half = first + (last + 1 - first) / 2;
-        self.adaptive(at, interface, dirs, first, half, k_t, depth, beta_t, wl, counts, out);
-        self.adaptive(at, interface, dirs, half, last + 1, k_t, depth, beta_t, wl, counts, out);
     }
 
     /// One refracted ray into the medium on the far side of `interface`.
@@ -528,25 +521,12 @@ impl<'a> Integrator<'a> {
     }
 }
 
-/// The two sides of a transmissive surface: the index where the ray comes from and
-/// where it goes (None is air, n = 1), and the media on the far side.
-struct Interface<'m> {
-    incident: Option<&'m Ior>,
-    transmitted: Option<&'m Ior>,
+/// The two sides of a transmissive surface: η = η_i / η_t per wavelength, whether
+/// it varies with wavelength, and the media on the far side.
+struct Interface {
+    eta: SampledSpectrum,
+    dispersive: bool,
     media: Media,
-}
-
-impl Interface<'_> {
-    /// η = η_i / η_t at `lambda`.
-    #[inline]
-    fn eta(&self, lambda: f32) -> f32 {
-        let n = |i: Option<&Ior>| i.map_or(1.0, |i| i.eval(lambda));
-        n(self.incident) / n(self.transmitted)
-    }
-
-    fn dispersive(&self) -> bool {
-        self.incident.is_some_and(Ior::is_dispersive) || self.transmitted.is_some_and(Ior::is_dispersive)
-    }
 }
 
 /// A well-mixed 32-bit hash of a point's bits, for choices that must be the same on

@@ -11,6 +11,9 @@ pub const DEFAULT_WAVELENGTHS: usize = 32;
 /// Default packet size for scenes with a dispersive material: refraction there traces
 /// one ray per wavelength, so cost grows with the packet and 16 measured best.
 pub const DEFAULT_WAVELENGTHS_DISPERSIVE: usize = 16;
+/// The default adaptive-dispersion tolerance, as a fraction of the angle a pixel
+/// subtends: the best error for the time on the example scenes (docs/dispersion.md).
+pub const DISPERSION_TOLERANCE_PIXELS: f32 = 0.25;
 /// The SPD's maximum tree depth, the eye ray being depth 1.
 pub const SPD_DEPTH: u32 = 5;
 /// Default wavelength sampling; see docs/spectral-sampling.md.
@@ -30,8 +33,8 @@ pub struct RenderSettings {
     pub mode: ShadingMode,
     pub pixel_sampling: PixelSampling,
     pub dispersion: Dispersion,
-    /// Adaptive splitting: the largest angle, in radians, between two wavelengths'
-    /// refracted directions that a packet may keep as one ray.
+    /// Adaptive splitting: the largest angle, in radians, between the refracted
+    /// directions of the first and last wavelength that one ray may carry.
     pub dispersion_tolerance: f32,
 }
 
@@ -77,7 +80,7 @@ pub struct Overrides {
     /// Follow the SPD procedure: corner rays, depth 5, no adaptive cutoff.
     pub spd: bool,
     pub dispersion: Option<Dispersion>,
-    /// Degrees; by default half the angle a pixel subtends.
+    /// Degrees; by default a quarter of the angle a pixel subtends.
     pub dispersion_tolerance: Option<f64>,
 }
 
@@ -146,7 +149,7 @@ impl RenderSettings {
         let tolerance = match o.dispersion_tolerance.or(defaults.dispersion_tolerance.map(|t| t.0)) {
             Some(t) if !(t.is_finite() && t >= 0.0) => return Err(SettingsError::BadTolerance(t)),
             Some(t) => t.to_radians() as f32,
-            None => 0.5 * scene.camera.with_resolution(width, height).pixel_angle(),
+            None => DISPERSION_TOLERANCE_PIXELS * scene.camera.with_resolution(width, height).pixel_angle(),
         };
         Ok(RenderSettings {
             width,

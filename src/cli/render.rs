@@ -63,7 +63,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum)]
     pub dispersion: Option<Dispersion>,
     /// Adaptive dispersion: degrees within which a packet's refracted directions
-    /// stay one ray [default: half a pixel's angle].
+    /// stay one ray [default: a quarter of a pixel's angle].
     #[arg(long, value_name = "DEG")]
     pub dispersion_tolerance: Option<f64>,
     /// Follow the SPD procedure: one ray per pixel corner averaged into pixels,

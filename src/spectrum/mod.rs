@@ -19,7 +19,7 @@ pub use sampled::{
     JITTER_LEVELS, MAX_WAVELENGTHS, SampledSpectrum, WavelengthSampler, WavelengthSampling, Wavelengths, cmf_at,
 };
 pub use tables::{Illuminant, cie_cmf, cie_y_integral, illuminant};
-pub use tabulated::Tabulated;
+pub use tabulated::{Tabulated, TabulatedIor};
 
 use std::sync::Arc;
 

@@ -56,3 +56,43 @@ impl Tabulated {
         self.a.is_zero() || self.b.is_zero()
     }
 }
+
+/// An index of refraction tabulated the same way: n at every lane of every packet,
+/// computed once (a Sellmeier index costs a square root and three divisions in f64
+/// per wavelength), with the same values `Ior::eval` gives.
+#[derive(Clone, Debug)]
+pub struct TabulatedIor {
+    ior: crate::ior::Ior,
+    sampler: u32,
+    table: Box<[SampledSpectrum]>,
+}
+
+impl TabulatedIor {
+    pub fn new(ior: &crate::ior::Ior, sampler: &WavelengthSampler) -> TabulatedIor {
+        let (id, table) = if ior.is_dispersive() {
+            let lanes = |wl: &Wavelengths| SampledSpectrum::from_fn(|i| ior.eval(wl.lambda[i]));
+            (sampler.id(), sampler.packets().iter().map(lanes).collect())
+        } else {
+            (NO_SAMPLER, Box::default())
+        };
+        TabulatedIor {
+            ior: ior.clone(),
+            sampler: id,
+            table,
+        }
+    }
+
+    /// n at every lane of `wl`.
+    #[inline]
+    pub fn get(&self, wl: &Wavelengths) -> SampledSpectrum {
+        match &self.ior {
+            crate::ior::Ior::Constant(n) => SampledSpectrum::splat(*n),
+            _ if wl.sampler == self.sampler && self.sampler != NO_SAMPLER => self.table[wl.index as usize],
+            ior => SampledSpectrum::from_fn(|i| ior.eval(wl.lambda[i])),
+        }
+    }
+
+    pub fn is_dispersive(&self) -> bool {
+        self.ior.is_dispersive()
+    }
+}

@@ -34,6 +34,7 @@ fn overrides(spp: u32, dispersion: Dispersion) -> Overrides {
         spp: Some(spp),
         dispersion: Some(dispersion),
         seed: Some(7),
+        wavelengths: std::env::var("SNELL_WL").ok().and_then(|v| v.parse().ok()),
         ..Default::default()
     }
 }
@@ -110,12 +111,22 @@ fn main() {
             runs.sort_by(|a, b| a.0.total_cmp(&b.0));
             runs.swap_remove(1)
         };
-        for spp in [4u32, 16] {
+        let spps: Vec<u32> = std::env::var("SNELL_SPP").map_or(vec![4, 16], |v| v.split(',').filter_map(|x| x.parse().ok()).collect());
+        for spp in spps {
             let reference = reference(&scene, spp);
             let (t_const, _) = time(&constant, &overrides(spp, Dispersion::Adaptive));
             println!("{name},constant-ior,{spp},{t_const:.4},,,,,1.00");
-            for strategy in [Dispersion::Adaptive, Dispersion::Split, Dispersion::Hero] {
-                let (t, r) = time(&scene, &overrides(spp, strategy));
+            let tols: Vec<Option<f64>> = match std::env::var("SNELL_TOL") {
+                Ok(v) => v.split(',').map(|x| x.parse().ok()).collect(),
+                Err(_) => vec![None],
+            };
+            let mut runs: Vec<(Dispersion, Option<f64>)> = tols.iter().map(|t| (Dispersion::Adaptive, *t)).collect();
+            runs.push((Dispersion::Split, None));
+            runs.push((Dispersion::Hero, None));
+            for (strategy, tol) in runs {
+                let mut o = overrides(spp, strategy);
+                o.dispersion_tolerance = tol;
+                let (t, r) = time(&scene, &o);
                 let mut de: Vec<f64> = r
                     .film
                     .xyz
@@ -127,8 +138,9 @@ fn main() {
                 de.sort_by(f64::total_cmp);
                 let p95 = de[de.len() * 95 / 100];
                 println!(
-                    "{name},{},{spp},{t:.4},{},{},{mean:.4},{p95:.4},{:.2}",
+                    "{name},{}{},{spp},{t:.4},{},{},{mean:.4},{p95:.4},{:.2}",
                     format!("{strategy:?}").to_lowercase(),
+                    tol.map_or(String::new(), |t| format!(" {t}°")),
                     r.counts.refraction,
                     r.counts.splits,
                     t / t_const
