@@ -10,7 +10,8 @@
 //!   scene would take with no dispersion.
 //!
 //! The error is CIEDE2000 per pixel against the reference (the 16 spp renders against
-//! a 16 spp reference). Times are medians of 3 renders. Run:
+//! a 16 spp reference). Each strategy's renders alternate with the constant-index
+//! scene's, 7 pairs: the time is the median, the ratio the median of the 7 ratios. Run:
 //! `cargo bench --bench dispersion [-- --quick]`; prints CSV on stdout.
 
 use rayon::prelude::*;
@@ -23,6 +24,14 @@ use snell::scene::Scene;
 use snell::settings::{Dispersion, Overrides, RenderSettings};
 use snell::spectrum::{Wavelengths, cie_y_integral, cmf_at};
 use std::path::Path;
+
+/// Alternating pairs of timed renders per strategy.
+const RUNS: usize = 7;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
 
 const W: u32 = 160;
 const H: u32 = 120;
@@ -100,22 +109,30 @@ fn main() {
         for m in &mut constant.materials {
             m.ior = Ior::Constant(m.ior.eval_f64(LAMBDA_D) as f32);
         }
-        let time = |s: &Scene, o: &Overrides| {
-            let set = RenderSettings::for_scene(o, s).unwrap();
-            let mut runs: Vec<(f64, snell::render::Rendered)> = (0..3)
-                .map(|_| {
-                    let r = render(s, &set, &|| {});
-                    (r.trace_time.as_secs_f64(), r)
-                })
-                .collect();
-            runs.sort_by(|a, b| a.0.total_cmp(&b.0));
-            runs.swap_remove(1)
+        // Renders of the dispersive scene alternate with renders of the constant-index
+        // one, so that both see the same machine; the ratio is the median of the
+        // ratios of each pair, the time the median time.
+        let time = |o: &Overrides| {
+            let set = RenderSettings::for_scene(o, &scene).unwrap();
+            let mut c = o.clone();
+            c.dispersion = Some(Dispersion::Adaptive);
+            let set_c = RenderSettings::for_scene(&c, &constant).unwrap();
+            let mut last = None;
+            let (mut times, mut ratios) = (Vec::new(), Vec::new());
+            for _ in 0..RUNS {
+                let tc = render(&constant, &set_c, &|| {}).trace_time.as_secs_f64();
+                let r = render(&scene, &set, &|| {});
+                let t = r.trace_time.as_secs_f64();
+                times.push(t);
+                ratios.push(t / tc);
+                last = Some(r);
+            }
+            (median(times), median(ratios), last.unwrap())
         };
-        let spps: Vec<u32> = std::env::var("SNELL_SPP").map_or(vec![4, 16], |v| v.split(',').filter_map(|x| x.parse().ok()).collect());
+        let spps: Vec<u32> =
+            std::env::var("SNELL_SPP").map_or(vec![4, 16], |v| v.split(',').filter_map(|x| x.parse().ok()).collect());
         for spp in spps {
             let reference = reference(&scene, spp);
-            let (t_const, _) = time(&constant, &overrides(spp, Dispersion::Adaptive));
-            println!("{name},constant-ior,{spp},{t_const:.4},,,,,1.00");
             let tols: Vec<Option<f64>> = match std::env::var("SNELL_TOL") {
                 Ok(v) => v.split(',').map(|x| x.parse().ok()).collect(),
                 Err(_) => vec![None],
@@ -126,7 +143,7 @@ fn main() {
             for (strategy, tol) in runs {
                 let mut o = overrides(spp, strategy);
                 o.dispersion_tolerance = tol;
-                let (t, r) = time(&scene, &o);
+                let (t, ratio, r) = time(&o);
                 let mut de: Vec<f64> = r
                     .film
                     .xyz
@@ -143,7 +160,7 @@ fn main() {
                     tol.map_or(String::new(), |t| format!(" {t}°")),
                     r.counts.refraction,
                     r.counts.splits,
-                    t / t_const
+                    ratio
                 );
             }
         }

@@ -35,9 +35,7 @@ fig.savefig(sys.argv[2], dpi=110)
 print("| scene | strategy | spp | seconds | × constant | refraction rays | splits | mean ΔE | p95 ΔE |")
 print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
 for r in rows:
-    if r["strategy"] == "constant-ior":
-        print(f"| {r['scene']} | constant n_d | {r['spp']} | {float(r['seconds']):.3f} | 1.0 | | | | |")
-    else:
+    if True:
         print(f"| {r['scene']} | {r['strategy']} | {r['spp']} | {float(r['seconds']):.3f} | "
               f"{float(r['time_vs_constant_ior']):.1f} | {r['refraction_rays']} | {r['splits']} | "
               f"{float(r['mean_de2000']):.2f} | {float(r['p95_de2000']):.2f} |")
