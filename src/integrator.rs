@@ -485,7 +485,10 @@ impl<'a> Integrator<'a> {
                         end += 1;
                     }
                     let group = &live[start..end];
-                    let beta = SampledSpectrum::from_fn(|i| if group.contains(&i) { beta_t.0[i] } else { 0.0 });
+                    let mut beta = SampledSpectrum::ZERO;
+                    for &i in group {
+                        beta.0[i] = beta_t.0[i];
+                    }
                     if self.worth_tracing(&beta) {
                         // The middle wavelength's direction carries the group.
                         let centre = dir((start + end - 1) / 2);

@@ -29,7 +29,16 @@ impl SampledSpectrum {
 
     #[inline]
     pub fn max(&self) -> f32 {
-        self.0.iter().copied().fold(0.0, f32::max)
+        // Eight running maxima, in a form the compiler turns into vector compares
+        // (f32::max in a fold is a serial chain); negative and NaN lanes are ignored.
+        let pick = |a: f32, b: f32| if b > a { b } else { a };
+        let mut m = [0.0f32; 8];
+        for chunk in self.0.chunks_exact(8) {
+            for k in 0..8 {
+                m[k] = pick(m[k], chunk[k]);
+            }
+        }
+        m.into_iter().fold(0.0, pick)
     }
 
     #[inline]
