@@ -23,8 +23,44 @@ pub struct Rendered {
     pub first_nonfinite: Option<(u32, u32, u32)>,
 }
 
-/// One finished row: film sums, rays traced, and non-finite samples.
-type RowResult = (FilmRow, RayCounts, u64, Option<(u32, u32, u32)>);
+/// What some rows of a render traced: rays, and the samples that came out NaN or
+/// infinite (left out of the film), with the first of them.
+#[derive(Clone, Copy, Debug, Default)]
+struct Tally {
+    counts: RayCounts,
+    nonfinite: u64,
+    first: Option<(u32, u32, u32)>,
+}
+
+impl Tally {
+    /// Whether a sample's XYZ may go on the film; counts it if not.
+    #[inline]
+    fn finite(&mut self, xyz: &[f64; 3], at: (u32, u32, u32)) -> bool {
+        let ok = xyz.iter().all(|v| v.is_finite());
+        if !ok {
+            self.nonfinite += 1;
+            self.first.get_or_insert(at);
+        }
+        ok
+    }
+
+    /// Add another tally; the first non-finite sample stays the earliest row's.
+    fn add(&mut self, o: &Tally) {
+        self.counts += o.counts;
+        self.nonfinite += o.nonfinite;
+        self.first = self.first.or(o.first);
+    }
+
+    fn into_rendered(self, film: Film, start: Instant) -> Rendered {
+        Rendered {
+            film,
+            counts: self.counts,
+            trace_time: start.elapsed(),
+            nonfinite: self.nonfinite,
+            first_nonfinite: self.first,
+        }
+    }
+}
 
 /// Render `scene` with `settings`; `on_row` is called once per finished row (for a
 /// progress bar), from any thread.
@@ -38,13 +74,11 @@ pub fn render(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Syn
     let wavelengths = integrator.wavelengths();
     let (nx, ny) = strata(settings.spp);
 
-    let rows: Vec<RowResult> = (0..settings.height)
+    let rows: Vec<(FilmRow, Tally)> = (0..settings.height)
         .into_par_iter()
         .map(|y| {
             let mut row = FilmRow::new(settings.width);
-            let mut counts = RayCounts::default();
-            let mut nonfinite = 0;
-            let mut first = None;
+            let mut tally = Tally::default();
             for x in 0..settings.width {
                 let pixel = y as u64 * settings.width as u64 + x as u64;
                 for s in 0..settings.spp {
@@ -56,41 +90,26 @@ pub fn render(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Syn
                     // Wavelengths for this sample
                     let wl = wavelengths.sample(|_| rng.uniform());
                     // Trace and add to the film
-                    let (l, hit) = integrator.camera_ray(&camera.ray(fx, fy), wl, &mut counts);
+                    let (l, hit) = integrator.camera_ray(&camera.ray(fx, fy), wl, &mut tally.counts);
                     let xyz = wl.to_xyz(&l);
-                    if xyz.iter().all(|v| v.is_finite()) {
+                    if tally.finite(&xyz, (x, y, s)) {
                         row.add_sample(x as usize, xyz, hit);
-                    } else {
-                        nonfinite += 1;
-                        first.get_or_insert((x, y, s));
                     }
                 }
             }
             on_row();
-            (row, counts, nonfinite, first)
+            (row, tally)
         })
         .collect();
 
-    let mut counts = RayCounts::default();
-    let mut nonfinite = 0;
-    let mut first_nonfinite = None;
+    let mut total = Tally::default();
     let mut film_rows = Vec::with_capacity(rows.len());
-    for (row, c, n, first) in rows {
-        counts += c;
-        nonfinite += n;
-        if first_nonfinite.is_none() {
-            first_nonfinite = first;
-        }
+    for (row, tally) in rows {
+        total.add(&tally);
         film_rows.push(row);
     }
     let film = Film::from_rows(settings.width, settings.height, film_rows, settings.spp);
-    Rendered {
-        film,
-        counts,
-        trace_time: start.elapsed(),
-        nonfinite,
-        first_nonfinite,
-    }
+    total.into_rendered(film, start)
 }
 
 /// The SPD's sampling: one eye ray through every pixel corner, (w+1)×(h+1) in all,
@@ -102,44 +121,30 @@ fn render_corners(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() +
     let wavelengths = integrator.wavelengths();
     let (cw, ch) = (settings.width + 1, settings.height + 1);
 
-    /// One corner row: XYZ and hit per corner, rays, and non-finite corners.
-    type CornerRow = (Vec<([f64; 3], bool)>, RayCounts, u64, Option<(u32, u32, u32)>);
+    /// One row of corners: XYZ and hit per corner.
+    type CornerRow = (Vec<([f64; 3], bool)>, Tally);
     let rows: Vec<CornerRow> = (0..ch)
         .into_par_iter()
         .map(|y| {
-            let mut counts = RayCounts::default();
-            let mut nonfinite = 0;
-            let mut first = None;
+            let mut tally = Tally::default();
             let corners = (0..cw)
                 .map(|x| {
                     let corner = y as u64 * cw as u64 + x as u64;
                     let mut rng = SampleRng::new(settings.seed, corner, 0);
                     let wl = wavelengths.sample(|_| rng.uniform());
-                    let (l, hit) = integrator.camera_ray(&camera.ray(x as f32, y as f32), wl, &mut counts);
+                    let (l, hit) = integrator.camera_ray(&camera.ray(x as f32, y as f32), wl, &mut tally.counts);
                     let xyz = wl.to_xyz(&l);
-                    if xyz.iter().all(|v| v.is_finite()) {
-                        (xyz, hit)
-                    } else {
-                        nonfinite += 1;
-                        first.get_or_insert((x, y, 0));
-                        ([0.0; 3], hit)
-                    }
+                    (if tally.finite(&xyz, (x, y, 0)) { xyz } else { [0.0; 3] }, hit)
                 })
                 .collect();
             on_row();
-            (corners, counts, nonfinite, first)
+            (corners, tally)
         })
         .collect();
 
-    let mut counts = RayCounts::default();
-    let mut nonfinite = 0;
-    let mut first_nonfinite = None;
-    for (_, c, n, first) in &rows {
-        counts += *c;
-        nonfinite += n;
-        if first_nonfinite.is_none() {
-            first_nonfinite = *first;
-        }
+    let mut total = Tally::default();
+    for (_, tally) in &rows {
+        total.add(tally);
     }
     let film_rows = rows
         .windows(2)
@@ -156,11 +161,5 @@ fn render_corners(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() +
         })
         .collect();
     let film = Film::from_rows(settings.width, settings.height, film_rows, 4);
-    Rendered {
-        film,
-        counts,
-        trace_time: start.elapsed(),
-        nonfinite,
-        first_nonfinite,
-    }
+    total.into_rendered(film, start)
 }
