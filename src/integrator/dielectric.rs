@@ -1,0 +1,236 @@
+//! Dielectric interfaces: which media meet at a transmissive surface, the weights of
+//! the reflected and refracted rays (Fresnel in physical mode), and refraction by
+//! Snell's law per wavelength under the dispersion strategy (docs/dispersion.md).
+
+use super::{DISPERSION, Integrator, Local, MaterialTables};
+use crate::geometry::{Ray, SurfaceHit, spawn_origin};
+use crate::media::Media;
+use crate::optics::{fresnel_dielectric, refract};
+use crate::scene::ShadingMode;
+use crate::settings::Dispersion;
+use crate::spectrum::{MAX_WAVELENGTHS, SampledSpectrum, Wavelengths};
+use crate::stats::RayCounts;
+use glam::Vec3A;
+
+/// What a ray meets at a surface, as a medium boundary.
+pub(super) enum Side {
+    /// An opaque surface: no medium behind it.
+    Opaque,
+    /// A surface of a medium nested in one of higher priority: no optical interface;
+    /// the ray goes straight on, into these media.
+    Nested(Media),
+    Interface(Interface),
+}
+
+impl Integrator<'_> {
+    /// The media on the two sides of `hit`'s surface for a ray in `media`.
+    pub(super) fn interface(&self, hit: &SurfaceHit, front: bool, media: Media, wl: &Wavelengths) -> Side {
+        if self.materials[hit.material as usize].transmission.is_zero() {
+            return Side::Opaque;
+        }
+        let mats = &self.scene.materials;
+        let id = hit.material;
+        let (child, real, incident, transmitted) = if front {
+            let inner = media.with(id);
+            (inner, inner.top(mats) == Some(id), media.top(mats), Some(id))
+        } else {
+            let outer = media.without(id);
+            let nested = media.contains(id) && media.top(mats) != Some(id);
+            (outer, !nested, Some(id), outer.top(mats))
+        };
+        if !real {
+            return Side::Nested(child);
+        }
+        // η = η_i / η_t per wavelength (air, n = 1, where there is no medium).
+        let n = |m: Option<u32>| m.map(|i| self.materials[i as usize].ior.get(wl));
+        let dispersive = [incident, transmitted]
+            .iter()
+            .flatten()
+            .any(|i| self.materials[*i as usize].ior.is_dispersive());
+        let eta = match (n(incident), n(transmitted)) {
+            (Some(a), Some(b)) => a / b,
+            (Some(a), None) => a,
+            (None, Some(b)) => SampledSpectrum::splat(1.0) / b,
+            (None, None) => SampledSpectrum::splat(1.0),
+        };
+        Side::Interface(Interface {
+            eta,
+            dispersive,
+            media: child,
+        })
+    }
+
+    /// The weights of the reflected and refracted rays: K_S and K_T (classic), or for a
+    /// transmissive material in physical mode Fresnel's F and (1 − F)·K_T per wavelength.
+    pub(super) fn weights(
+        &self,
+        at: &Local,
+        interface: Option<&Interface>,
+        mt: &MaterialTables,
+        wl: &Wavelengths,
+    ) -> (SampledSpectrum, SampledSpectrum) {
+        let k_t = match interface {
+            None => SampledSpectrum::ZERO,
+            Some(_) => mt.transmission.get(wl),
+        };
+        match (self.mode, interface) {
+            (ShadingMode::Classic, _) => {
+                let k_s = if mt.specular.is_zero() {
+                    SampledSpectrum::ZERO
+                } else {
+                    mt.specular.get(wl)
+                };
+                (k_s, k_t)
+            }
+            (ShadingMode::Physical, None) => (mt.specular.get(wl), k_t),
+            (ShadingMode::Physical, Some(i)) => {
+                let cos_i = -at.d.dot(at.ns);
+                let f = if DISPERSION && i.dispersive {
+                    SampledSpectrum::from_fn(|k| fresnel_dielectric(cos_i, i.eta.0[k]))
+                } else {
+                    SampledSpectrum::splat(fresnel_dielectric(cos_i, i.eta.0[0]))
+                };
+                (f, (SampledSpectrum::splat(1.0) - f) * k_t)
+            }
+        }
+    }
+
+    /// K_T I_T: one refracted ray for a constant index or a single wavelength; at a
+    /// dispersive interface, as the dispersion strategy says (docs/dispersion.md).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn refracted(
+        &self,
+        at: &Local,
+        interface: &Interface,
+        k_t: &SampledSpectrum,
+        depth: u32,
+        beta: &SampledSpectrum,
+        wl: &Wavelengths,
+        counts: &mut RayCounts,
+    ) -> SampledSpectrum {
+        let beta_t = *beta * *k_t;
+        if !self.worth_tracing(&beta_t) {
+            return SampledSpectrum::ZERO;
+        }
+        let lanes = beta_t.nonzero_lanes();
+        if !DISPERSION || !interface.dispersive || lanes == 1 {
+            // The packet stays whole: one direction serves every wavelength.
+            let lane = beta_t.0.iter().position(|v| *v != 0.0).unwrap_or(0);
+            return match refract(at.d, at.ns, interface.eta.0[lane]) {
+                Some(dir) => *k_t * self.refracted_ray(at, interface, dir, depth, &beta_t, wl, counts),
+                None => SampledSpectrum::ZERO, // total internal reflection
+            };
+        }
+        // Each wavelength's direction; None under total internal reflection.
+        let mut dirs = [None; MAX_WAVELENGTHS];
+        for (i, d) in dirs.iter_mut().enumerate().take(wl.n) {
+            if beta_t.0[i] != 0.0 {
+                *d = refract(at.d, at.ns, interface.eta.0[i]);
+            }
+        }
+        let mut out = SampledSpectrum::ZERO;
+        match self.dispersion {
+            Dispersion::Split => {
+                counts.splits += 1;
+                for (i, dir) in dirs.iter().enumerate().take(wl.n) {
+                    let beta_i = beta_t.only_lane(i);
+                    if let (Some(dir), true) = (*dir, self.worth_tracing(&beta_i)) {
+                        let l = self.refracted_ray(at, interface, dir, depth, &beta_i, wl, counts);
+                        out.0[i] = k_t.0[i] * l.0[i];
+                    }
+                }
+            }
+            Dispersion::Hero => {
+                // One lane, chosen by a hash of where the packet is, carries the
+                // packet: its weight times the number of lanes keeps the estimate
+                // unbiased over the choice.
+                counts.splits += 1;
+                let active: Vec<usize> = (0..wl.n).filter(|&i| beta_t.0[i] != 0.0).collect();
+                let h = active[hash_point(at.hit.p) as usize % active.len()];
+                let scale = active.len() as f32;
+                let mut beta_h = beta_t.only_lane(h);
+                beta_h.0[h] *= scale;
+                if let Some(dir) = dirs[h] {
+                    let l = self.refracted_ray(at, interface, dir, depth, &beta_h, wl, counts);
+                    out.0[h] = k_t.0[h] * l.0[h] * scale;
+                }
+            }
+            Dispersion::Adaptive => {
+                // The wavelengths still carrying light: not zero, not totally reflected.
+                let mut live = [0usize; MAX_WAVELENGTHS];
+                let mut m = 0;
+                for (i, d) in dirs.iter().enumerate().take(wl.n) {
+                    if d.is_some() && beta_t.0[i] != 0.0 {
+                        live[m] = i;
+                        m += 1;
+                    }
+                }
+                // Greedy groups in wavelength order: a group takes wavelengths while
+                // their directions stay within the tolerance of its first (the chord
+                // equals the angle to third order). Directions move monotonically with
+                // the index, so this is the fewest groups whose spread is within it.
+                let dir = |k: usize| dirs[live[k]].unwrap_or_default();
+                let (mut start, mut groups) = (0, 0);
+                while start < m {
+                    let mut end = start + 1;
+                    while end < m && (dir(end) - dir(start)).length() <= self.tolerance {
+                        end += 1;
+                    }
+                    let group = &live[start..end];
+                    let mut beta = SampledSpectrum::ZERO;
+                    for &i in group {
+                        beta.0[i] = beta_t.0[i];
+                    }
+                    if self.worth_tracing(&beta) {
+                        // The middle wavelength's direction carries the group.
+                        let centre = dir((start + end - 1) / 2);
+                        let l = self.refracted_ray(at, interface, centre, depth, &beta, wl, counts);
+                        for &i in group {
+                            out.0[i] = k_t.0[i] * l.0[i];
+                        }
+                    }
+                    groups += 1;
+                    start = end;
+                }
+                counts.splits += (groups > 1) as u64;
+            }
+        }
+        out
+    }
+
+    /// One refracted ray into the medium on the far side of `interface`.
+    #[allow(clippy::too_many_arguments)]
+    fn refracted_ray(
+        &self,
+        at: &Local,
+        interface: &Interface,
+        dir: Vec3A,
+        depth: u32,
+        beta: &SampledSpectrum,
+        wl: &Wavelengths,
+        counts: &mut RayCounts,
+    ) -> SampledSpectrum {
+        let origin = spawn_origin(at.hit.p, at.hit.p_error, at.ng, dir);
+        counts.refraction += 1;
+        self.trace(&Ray::new(origin, dir), depth + 1, beta, wl, interface.media, counts)
+    }
+}
+
+/// The two sides of a transmissive surface: η = η_i / η_t per wavelength, whether
+/// it varies with wavelength, and the media on the far side.
+pub(super) struct Interface {
+    eta: SampledSpectrum,
+    dispersive: bool,
+    media: Media,
+}
+
+/// A well-mixed 32-bit hash of a point's bits, for choices that must be the same on
+/// every run.
+fn hash_point(p: Vec3A) -> u32 {
+    let mut h = 0x9e37_79b9_7f4a_7c15u64;
+    for v in p.to_array() {
+        h = (h ^ v.to_bits() as u64).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        h ^= h >> 31;
+    }
+    (h >> 32) as u32
+}
