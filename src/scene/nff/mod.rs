@@ -17,116 +17,14 @@
 //! - Polygons and patches with more than 3 vertices are triangulated (concave ones
 //!   too); degenerate polygons, which have no area to show, are skipped and counted.
 
-use super::file::RenderDef;
-use super::{Camera, Falloff, Light, LightShape, LoadTimes, Location, Material, Scene, SceneError};
-use crate::accel::Accel;
-use crate::geometry::{Cone, Geometry, Primitive, Sphere, Transform, triangulate};
-use crate::ior::Ior;
-use crate::spectrum::{Spectrum, rgb_illuminant, rgb_reflectance};
+mod lower;
+mod words;
+
+use super::{Camera, Location, Scene, SceneError};
+use crate::geometry::{Cone, triangulate};
 use glam::Vec3A;
 use std::path::Path;
-use std::time::Instant;
-
-/// One whitespace-separated word and where it starts.
-#[derive(Clone, Copy, Debug)]
-struct Token<'a> {
-    text: &'a str,
-    at: Location,
-}
-
-/// The words of an NFF file, comments removed.
-struct Tokens<'a> {
-    words: Vec<Token<'a>>,
-    next: usize,
-    path: &'a Path,
-    /// Where the file ends, for "the file ends inside …" errors.
-    end: Location,
-}
-
-fn split(text: &str) -> (Vec<Token<'_>>, Location) {
-    let mut words = Vec::new();
-    let mut line_no = 0;
-    for (i, line) in text.lines().enumerate() {
-        line_no = i + 1;
-        let line = line.split('#').next().unwrap_or("");
-        let mut rest = line;
-        while let Some(start) = rest.find(|c: char| !c.is_whitespace()) {
-            let word = &rest[start..];
-            let len = word.find(char::is_whitespace).unwrap_or(word.len());
-            let column = line[..line.len() - rest.len() + start].chars().count() + 1;
-            words.push(Token {
-                text: &word[..len],
-                at: Location { line: line_no, column },
-            });
-            rest = &word[len..];
-        }
-    }
-    let end = Location {
-        line: line_no.max(1),
-        column: text.lines().last().map_or(1, |l| l.chars().count() + 1),
-    };
-    (words, end)
-}
-
-impl<'a> Tokens<'a> {
-    fn error(&self, at: Location, message: impl Into<String>) -> SceneError {
-        SceneError::Syntax {
-            path: self.path.to_owned(),
-            at,
-            message: message.into(),
-        }
-    }
-
-    fn peek(&self) -> Option<Token<'a>> {
-        self.words.get(self.next).copied()
-    }
-
-    fn take(&mut self) -> Option<Token<'a>> {
-        let t = self.peek();
-        self.next += t.is_some() as usize;
-        t
-    }
-
-    /// The next word as a finite number; `what` names it in the error.
-    fn number(&mut self, what: &str) -> Result<f64, SceneError> {
-        match self.take() {
-            None => Err(self.error(self.end, format!("the file ends where {what} was expected"))),
-            Some(t) => match t.text.parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
-                Ok(_) => Err(self.error(t.at, format!("{what} must be finite, found `{}`", t.text))),
-                Err(_) => Err(self.error(t.at, format!("expected {what}, found `{}`", t.text))),
-            },
-        }
-    }
-
-    fn vec3(&mut self, what: &str) -> Result<Vec3A, SceneError> {
-        let x = self.number(&format!("{what} (x)"))?;
-        let y = self.number(&format!("{what} (y)"))?;
-        let z = self.number(&format!("{what} (z)"))?;
-        Ok(Vec3A::new(x as f32, y as f32, z as f32))
-    }
-
-    fn rgb(&mut self, what: &str) -> Result<[f32; 3], SceneError> {
-        let r = self.number(&format!("{what} (red)"))?;
-        let g = self.number(&format!("{what} (green)"))?;
-        let b = self.number(&format!("{what} (blue)"))?;
-        Ok([r as f32, g as f32, b as f32])
-    }
-
-    /// A vertex count: a whole number of at least 3.
-    fn count(&mut self, what: &str) -> Result<usize, SceneError> {
-        let at = self.peek().map_or(self.end, |t| t.at);
-        let n = self.number(what)?;
-        if n.fract() != 0.0 || !(3.0..=1e7).contains(&n) {
-            return Err(self.error(at, format!("{what} must be a whole number from 3 up, found {n}")));
-        }
-        Ok(n as usize)
-    }
-
-    fn next_is_number(&self) -> bool {
-        self.peek().is_some_and(|t| t.text.parse::<f64>().is_ok())
-    }
-}
+use words::{Tokens, split};
 
 /// The viewpoint as read, before it becomes a camera.
 #[derive(Clone, Debug, Default)]
@@ -219,7 +117,7 @@ impl Nff {
 
 /// Parse an NFF file into a scene; `path` names it in errors.
 pub(super) fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
-    lower(Nff::read(text, path)?, path)
+    lower::lower(Nff::read(text, path)?, path)
 }
 
 fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
@@ -394,114 +292,6 @@ fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
     })
 }
 
-/// The scene snell renders from an NFF file.
-fn lower(nff: Nff, path: &Path) -> Result<Scene, SceneError> {
-    let level = nff.light_level();
-    let lights: Vec<Light> = nff
-        .lights
-        .iter()
-        .map(|l| Light {
-            shape: LightShape::Point { position: l.position },
-            intensity: rgb_illuminant(l.rgb).scaled(level),
-            ambient: Spectrum::ZERO,
-            falloff: Falloff::Classic {
-                constant: 1.0,
-                linear: 0.0,
-                quadratic: 0.0,
-            },
-        })
-        .collect();
-    let ambient = if lights.is_empty() {
-        Spectrum::ZERO
-    } else {
-        rgb_illuminant([1.0; 3]).scaled(level)
-    };
-    let materials = nff.surfaces.iter().map(material).collect();
-    let background = if nff.background == [0.0; 3] {
-        Spectrum::ZERO
-    } else {
-        rgb_illuminant(nff.background)
-    };
-
-    let mut geometry = Geometry::default();
-    let mut skipped = nff.skipped;
-    for object in &nff.objects {
-        match object {
-            Object::Sphere {
-                center,
-                radius,
-                material,
-            } => {
-                let s = Sphere::new(*center, radius.abs(), *material, &Transform::IDENTITY);
-                geometry
-                    .prims
-                    .push(Primitive::Sphere(if *radius < 0.0 { s.inside_only() } else { s }));
-            }
-            Object::Cone {
-                base,
-                r_base,
-                apex,
-                r_apex,
-                material,
-            } => {
-                let inside = *r_base < 0.0 || *r_apex < 0.0;
-                if let Some(c) = Cone::new(*base, r_base.abs(), *apex, r_apex.abs(), inside, *material) {
-                    geometry.prims.push(Primitive::Cone(Box::new(c)));
-                }
-            }
-            Object::Polygon {
-                vertices,
-                normals,
-                triangles,
-                material,
-            } => {
-                for &[a, b, c] in triangles {
-                    let ns = normals
-                        .as_ref()
-                        .map(|n| [n[a], n[b], n[c]].map(|n| n.normalize_or_zero()))
-                        .filter(|n| n.iter().all(|v| *v != Vec3A::ZERO));
-                    if geometry
-                        .add_triangle([vertices[a], vertices[b], vertices[c]], *material, ns)
-                        .is_err()
-                    {
-                        skipped += 1;
-                    }
-                }
-            }
-        }
-    }
-
-    let setup_start = Instant::now();
-    let accel = Accel::build(geometry, nff.camera.position.abs().max_element());
-    let setup = setup_start.elapsed();
-    let name = path
-        .file_name()
-        .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
-    let mut warnings = Vec::new();
-    if skipped > 0 {
-        warnings.push(format!(
-            "{}: skipped {skipped} polygons or triangles with no area",
-            path.display()
-        ));
-    }
-    Ok(Scene {
-        name,
-        camera: nff.camera,
-        lights,
-        materials,
-        background,
-        ambient,
-        accel,
-        defaults: RenderDef::default(),
-        mode: Default::default(),
-        times: LoadTimes {
-            setup,
-            ..Default::default()
-        },
-        warnings,
-    })
-}
-
 fn read_view(tok: &mut Tokens) -> Result<View, SceneError> {
     let mut v = View::default();
     while let Some(t) = tok.peek() {
@@ -557,28 +347,6 @@ fn edge_fov(angle: f64, h: u32) -> f64 {
     let half = (angle.to_radians() / 2.0).tan();
     let edge = if h > 1 { half * h as f64 / (h - 1) as f64 } else { half };
     2.0 * edge.atan().to_degrees()
-}
-
-fn material(s: &Surface) -> Material {
-    let diffuse = if s.kd == 0.0 {
-        Spectrum::ZERO
-    } else if s.rgb[0] == s.rgb[1] && s.rgb[1] == s.rgb[2] {
-        Spectrum::Constant(s.rgb[0].min(1.0) * s.kd)
-    } else {
-        rgb_reflectance(s.rgb).scaled(s.kd)
-    };
-    Material {
-        emission: Spectrum::ZERO,
-        ambient: diffuse.clone(),
-        diffuse,
-        specular: Spectrum::Constant(s.ks),
-        exponent: s.shine,
-        transmission: Spectrum::Constant(s.t),
-        ior: Ior::Constant(if s.t > 0.0 { s.ior } else { 1.0 }),
-        two_sided: s.t == 0.0,
-        absorption: Spectrum::ZERO,
-        priority: 0,
-    }
 }
 
 /// True when the polygon has no area at all (its vertices are collinear).

@@ -1,0 +1,108 @@
+//! The words of an NFF file, each with its line and column, comments removed, and
+//! the typed reads the parser makes of them (numbers, vectors, colours, counts),
+//! each with an error that says what was expected where.
+
+use crate::scene::{Location, SceneError};
+use glam::Vec3A;
+use std::path::Path;
+
+/// One whitespace-separated word and where it starts.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Token<'a> {
+    pub(super) text: &'a str,
+    pub(super) at: Location,
+}
+
+/// The words of an NFF file, comments removed.
+pub(super) struct Tokens<'a> {
+    pub(super) words: Vec<Token<'a>>,
+    pub(super) next: usize,
+    pub(super) path: &'a Path,
+    /// Where the file ends, for "the file ends inside …" errors.
+    pub(super) end: Location,
+}
+
+pub(super) fn split(text: &str) -> (Vec<Token<'_>>, Location) {
+    let mut words = Vec::new();
+    let mut line_no = 0;
+    for (i, line) in text.lines().enumerate() {
+        line_no = i + 1;
+        let line = line.split('#').next().unwrap_or("");
+        let mut rest = line;
+        while let Some(start) = rest.find(|c: char| !c.is_whitespace()) {
+            let word = &rest[start..];
+            let len = word.find(char::is_whitespace).unwrap_or(word.len());
+            let column = line[..line.len() - rest.len() + start].chars().count() + 1;
+            words.push(Token {
+                text: &word[..len],
+                at: Location { line: line_no, column },
+            });
+            rest = &word[len..];
+        }
+    }
+    let end = Location {
+        line: line_no.max(1),
+        column: text.lines().last().map_or(1, |l| l.chars().count() + 1),
+    };
+    (words, end)
+}
+
+impl<'a> Tokens<'a> {
+    pub(super) fn error(&self, at: Location, message: impl Into<String>) -> SceneError {
+        SceneError::Syntax {
+            path: self.path.to_owned(),
+            at,
+            message: message.into(),
+        }
+    }
+
+    pub(super) fn peek(&self) -> Option<Token<'a>> {
+        self.words.get(self.next).copied()
+    }
+
+    pub(super) fn take(&mut self) -> Option<Token<'a>> {
+        let t = self.peek();
+        self.next += t.is_some() as usize;
+        t
+    }
+
+    /// The next word as a finite number; `what` names it in the error.
+    pub(super) fn number(&mut self, what: &str) -> Result<f64, SceneError> {
+        match self.take() {
+            None => Err(self.error(self.end, format!("the file ends where {what} was expected"))),
+            Some(t) => match t.text.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                Ok(_) => Err(self.error(t.at, format!("{what} must be finite, found `{}`", t.text))),
+                Err(_) => Err(self.error(t.at, format!("expected {what}, found `{}`", t.text))),
+            },
+        }
+    }
+
+    pub(super) fn vec3(&mut self, what: &str) -> Result<Vec3A, SceneError> {
+        let x = self.number(&format!("{what} (x)"))?;
+        let y = self.number(&format!("{what} (y)"))?;
+        let z = self.number(&format!("{what} (z)"))?;
+        Ok(Vec3A::new(x as f32, y as f32, z as f32))
+    }
+
+    pub(super) fn rgb(&mut self, what: &str) -> Result<[f32; 3], SceneError> {
+        let r = self.number(&format!("{what} (red)"))?;
+        let g = self.number(&format!("{what} (green)"))?;
+        let b = self.number(&format!("{what} (blue)"))?;
+        Ok([r as f32, g as f32, b as f32])
+    }
+
+    /// A vertex count: a whole number of at least 3.
+    pub(super) fn count(&mut self, what: &str) -> Result<usize, SceneError> {
+        let at = self.peek().map_or(self.end, |t| t.at);
+        let n = self.number(what)?;
+        if n.fract() != 0.0 || !(3.0..=1e7).contains(&n) {
+            return Err(self.error(at, format!("{what} must be a whole number from 3 up, found {n}")));
+        }
+        Ok(n as usize)
+    }
+
+    pub(super) fn next_is_number(&self) -> bool {
+        self.peek().is_some_and(|t| t.text.parse::<f64>().is_ok())
+    }
+}
