@@ -112,8 +112,7 @@ impl Integrator<'_> {
         if !self.worth_tracing(&beta_t) {
             return SampledSpectrum::ZERO;
         }
-        let lanes = beta_t.nonzero_lanes();
-        if !DISPERSION || !interface.dispersive || lanes == 1 {
+        if !DISPERSION || !interface.dispersive || beta_t.nonzero_lanes() == 1 {
             // The packet stays whole: one direction serves every wavelength.
             let lane = beta_t.0.iter().position(|v| *v != 0.0).unwrap_or(0);
             return match refract(at.d, at.ns, interface.eta.0[lane]) {
@@ -121,6 +120,25 @@ impl Integrator<'_> {
                 None => SampledSpectrum::ZERO, // total internal reflection
             };
         }
+        self.dispersed(at, interface, k_t, depth, &beta_t, wl, counts)
+    }
+
+    /// K_T I_T at a dispersive interface for a packet of several wavelengths. Kept
+    /// out of line: scenes without dispersion never come here, and their shading code
+    /// stays as small as if this did not exist.
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn dispersed(
+        &self,
+        at: &Local,
+        interface: &Interface,
+        k_t: &SampledSpectrum,
+        depth: u32,
+        beta_t: &SampledSpectrum,
+        wl: &Wavelengths,
+        counts: &mut RayCounts,
+    ) -> SampledSpectrum {
+        let beta_t = *beta_t;
         // Each wavelength's direction; None under total internal reflection.
         let mut dirs = [None; MAX_WAVELENGTHS];
         for (i, d) in dirs.iter_mut().enumerate().take(wl.n) {
