@@ -1,7 +1,7 @@
 //! `snell pov`: an NFF scene in POV-Ray's scene language, for the benchmark against
 //! POV-Ray 3.7 (tests/bench/povray.sh).
 
-use crate::output::{OutputError, write_atomically};
+use crate::output::write_text_atomically;
 use crate::pov::to_pov;
 use crate::scene::nff::Nff;
 use crate::settings::SPD_DEPTH;
@@ -24,11 +24,6 @@ pub fn run(args: &PovArgs) -> Result<()> {
     let text = std::fs::read_to_string(&args.scene).with_context(|| format!("cannot read {}", args.scene.display()))?;
     let nff = Nff::read(&text, &args.scene).context("cannot load the scene")?;
     let pov = to_pov(&nff, args.max_depth);
-    write_atomically(&args.output, |tmp| {
-        std::fs::write(tmp, &pov).map_err(|source| OutputError::Io {
-            path: args.output.clone(),
-            source,
-        })
-    })?;
+    write_text_atomically(&args.output, &pov)?;
     Ok(())
 }

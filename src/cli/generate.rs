@@ -1,7 +1,7 @@
 //! `snell generate`: procedural NFF scenes of growing size (src/generate.rs).
 
 use crate::generate::Generator;
-use crate::output::{OutputError, write_atomically};
+use crate::output::write_text_atomically;
 use anyhow::{Result, bail};
 use std::io::Write;
 use std::path::PathBuf;
@@ -35,12 +35,7 @@ pub fn run(args: &GenerateArgs) -> Result<()> {
     let text = args.kind.nff(args.depth);
     match &args.output {
         None => std::io::stdout().lock().write_all(text.as_bytes())?,
-        Some(out) => write_atomically(out, |tmp| {
-            std::fs::write(tmp, &text).map_err(|source| OutputError::Io {
-                path: out.clone(),
-                source,
-            })
-        })?,
+        Some(out) => write_text_atomically(out, &text)?,
     }
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! `snell render`: one scene to one EXR.
 
 use crate::colour::ColourSpace;
-use crate::output::{ExrWriter, FilmJsonWriter, ImageInfo, ImageWriter, OutputError, PngWriter, write_atomically};
+use crate::output::{ExrWriter, FilmJsonWriter, ImageInfo, ImageWriter, PngWriter, write_text_atomically};
 use crate::render::render;
 use crate::scene::{Scene, ShadingMode};
 use crate::settings::{Dispersion, Overrides, RenderSettings};
@@ -172,12 +172,7 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
     };
     if let Some(path) = &args.stats_json {
         let text = serde_json::to_string_pretty(&report)? + "\n";
-        write_atomically(path, |tmp| {
-            std::fs::write(tmp, &text).map_err(|source| OutputError::Io {
-                path: path.clone(),
-                source,
-            })
-        })?;
+        write_text_atomically(path, &text)?;
     }
     if args.stats {
         eprintln!("{report}");

@@ -14,7 +14,7 @@ mod triangle;
 
 pub use cone::Cone;
 pub use mesh::{MeshData, load_obj};
-pub use polygon::triangulate;
+pub use polygon::{PolygonError, triangulate};
 pub use sphere::Sphere;
 pub use transform::Transform;
 pub use triangle::{Triangle, TriangleHit, WoopRay};

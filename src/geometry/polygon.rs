@@ -8,11 +8,26 @@
 
 use glam::{DVec3, Vec3A};
 
+/// Why a polygon gives no triangles.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PolygonError {
+    #[error("a polygon needs at least 3 vertices, found {0}")]
+    TooFew(usize),
+    /// Nothing to show: a reader may skip it.
+    #[error("the polygon has no area (its vertices are collinear)")]
+    NoArea,
+    #[error(
+        "the polygon's {vertices} vertices do not outline a simple planar polygon \
+         (triangles cover {covered:.6} of its area {area:.6})"
+    )]
+    NotSimple { vertices: usize, covered: f64, area: f64 },
+}
+
 /// Triangles (as vertex indices) covering the polygon `p`, wound as `p` is.
-pub fn triangulate(p: &[Vec3A]) -> Result<Vec<[usize; 3]>, String> {
+pub fn triangulate(p: &[Vec3A]) -> Result<Vec<[usize; 3]>, PolygonError> {
     let n = p.len();
     if n < 3 {
-        return Err(format!("a polygon needs at least 3 vertices, found {n}"));
+        return Err(PolygonError::TooFew(n));
     }
     let v: Vec<DVec3> = p.iter().map(|q| q.as_dvec3()).collect();
     // Newell's normal: its length is twice the polygon's area.
@@ -22,7 +37,7 @@ pub fn triangulate(p: &[Vec3A]) -> Result<Vec<[usize; 3]>, String> {
     }
     let area = 0.5 * normal.length();
     if area.is_nan() || area <= 0.0 {
-        return Err("the polygon has no area (its vertices are collinear)".into());
+        return Err(PolygonError::NoArea);
     }
     if n == 3 {
         return Ok(vec![[0, 1, 2]]);
@@ -31,7 +46,7 @@ pub fn triangulate(p: &[Vec3A]) -> Result<Vec<[usize; 3]>, String> {
     let flat: Vec<[f64; 3]> = v.iter().map(|q| q.to_array()).collect();
     let mut plane = Vec::with_capacity(n);
     if !earcut::utils3d::project3d_to_2d(&flat, n, &mut plane) {
-        return Err("the polygon has no area (its vertices are collinear)".into());
+        return Err(PolygonError::NoArea);
     }
     let mut indices: Vec<u32> = Vec::with_capacity(3 * (n - 2));
     earcut::Earcut::new().earcut(plane.iter().copied(), &[] as &[u32], &mut indices);
@@ -44,10 +59,11 @@ pub fn triangulate(p: &[Vec3A]) -> Result<Vec<[usize; 3]>, String> {
         tris.push(if cross.dot(unit) >= 0.0 { [a, b, c] } else { [a, c, b] });
     }
     if tris.is_empty() || (covered - area).abs() > 1e-6 * area.max(covered) + 1e-12 {
-        return Err(format!(
-            "the polygon's {n} vertices do not outline a simple planar polygon \
-             (triangles cover {covered:.6} of its area {area:.6})"
-        ));
+        return Err(PolygonError::NotSimple {
+            vertices: n,
+            covered,
+            area,
+        });
     }
     Ok(tris)
 }

@@ -163,9 +163,10 @@ impl Integrator<'_> {
                 // packet: its weight times the number of lanes keeps the estimate
                 // unbiased over the choice.
                 counts.splits += 1;
-                let active: Vec<usize> = (0..wl.n).filter(|&i| beta_t.0[i] != 0.0).collect();
-                let h = active[hash_point(at.hit.p) as usize % active.len()];
-                let scale = active.len() as f32;
+                let active = beta_t.nonzero_lanes();
+                let pick = hash_point(at.hit.p) as usize % active;
+                let h = (0..wl.n).filter(|&i| beta_t.0[i] != 0.0).nth(pick).unwrap_or(0);
+                let scale = active as f32;
                 let mut beta_h = beta_t.only_lane(h);
                 beta_h.0[h] *= scale;
                 if let Some(dir) = dirs[h] {

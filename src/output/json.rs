@@ -5,7 +5,7 @@
 //! "rgba": [[r, g, b, a], …]}`, pixels row by row from the top. Floats are printed
 //! in their shortest form that reads back to the same bits.
 
-use super::{ImageInfo, ImageWriter, OutputError, write_atomically};
+use super::{ImageInfo, ImageWriter, OutputError, write_text_atomically};
 use crate::film::Film;
 use std::path::Path;
 
@@ -39,11 +39,6 @@ impl ImageWriter for FilmJsonWriter {
             path: out.to_owned(),
             message: e.to_string(),
         })?;
-        write_atomically(out, |tmp| {
-            std::fs::write(tmp, text).map_err(|source| OutputError::Io {
-                path: out.to_owned(),
-                source,
-            })
-        })
+        write_text_atomically(out, &text)
     }
 }

@@ -43,6 +43,16 @@ pub enum OutputError {
     Encode { path: std::path::PathBuf, message: String },
 }
 
+/// Write `text` to `out` atomically (through [`write_atomically`]).
+pub fn write_text_atomically(out: &Path, text: &str) -> Result<(), OutputError> {
+    write_atomically(out, |tmp| {
+        std::fs::write(tmp, text).map_err(|source| OutputError::Io {
+            path: out.to_owned(),
+            source,
+        })
+    })
+}
+
 /// Write through a temporary file beside `out`, then rename it into place.
 pub fn write_atomically(out: &Path, write: impl FnOnce(&Path) -> Result<(), OutputError>) -> Result<(), OutputError> {
     let dir = out

@@ -12,7 +12,9 @@
 //! The error is CIEDE2000 per pixel against the reference (the 16 spp renders against
 //! a 16 spp reference). Each strategy's renders alternate with the constant-index
 //! scene's, 7 pairs: the time is the median, the ratio the median of the 7 ratios. Run:
-//! `cargo bench --bench dispersion [-- --quick]`; prints CSV on stdout.
+//! `cargo bench --bench dispersion [-- --quick]`; prints CSV on stdout. For sweeps:
+//! `SNELL_SPP=4,16` (the sample counts), `SNELL_TOL=0.3,0.6` (adaptive tolerances in
+//! degrees, one row each), `SNELL_WL=16` (wavelengths per packet).
 
 use rayon::prelude::*;
 use snell::colour::delta_e2000;

@@ -21,7 +21,7 @@ mod lower;
 mod words;
 
 use super::{Camera, Location, Scene, SceneError};
-use crate::geometry::{Cone, triangulate};
+use crate::geometry::{Cone, PolygonError, triangulate};
 use glam::Vec3A;
 use std::path::Path;
 use words::{Tokens, split};
@@ -250,11 +250,11 @@ fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
                         }
                         let triangles = match triangulate(&vertices) {
                             Ok(tris) => tris,
-                            Err(_) if is_degenerate(&vertices) => {
+                            Err(PolygonError::NoArea) => {
                                 skipped += 1;
                                 continue;
                             }
-                            Err(m) => return Err(invalid(t.at, m)),
+                            Err(e) => return Err(invalid(t.at, e.to_string())),
                         };
                         objects.push(Object::Polygon {
                             vertices,
@@ -347,13 +347,4 @@ fn edge_fov(angle: f64, h: u32) -> f64 {
     let half = (angle.to_radians() / 2.0).tan();
     let edge = if h > 1 { half * h as f64 / (h - 1) as f64 } else { half };
     2.0 * edge.atan().to_degrees()
-}
-
-/// True when the polygon has no area at all (its vertices are collinear).
-fn is_degenerate(p: &[Vec3A]) -> bool {
-    let mut normal = glam::DVec3::ZERO;
-    for i in 0..p.len() {
-        normal += p[i].as_dvec3().cross(p[(i + 1) % p.len()].as_dvec3());
-    }
-    normal.length_squared() == 0.0
 }
