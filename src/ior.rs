@@ -11,7 +11,7 @@
 //!   KHR_materials_dispersion defines it;
 //! - a named glass from data/glass/catalogue.toml: `ior = "N-BK7"`.
 
-use crate::spectrum::interpolate;
+use crate::spectrum::interpolate_linear;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
@@ -59,7 +59,7 @@ impl Ior {
             Ior::Constant(n) => *n as f64,
             Ior::Cauchy([a, b, c]) => a + b / l2 + c / (l2 * l2),
             Ior::Sellmeier(terms) => (1.0 + terms.iter().map(|(b, c)| b * l2 / (l2 - c)).sum::<f64>()).sqrt(),
-            Ior::Tabulated(samples) => interpolate(samples, lambda_nm),
+            Ior::Tabulated(samples) => interpolate_linear(samples, lambda_nm),
         }
     }
 

@@ -4,7 +4,7 @@
 //! which stage is wrong (the spectrum, the XYZ integration, or the matrix).
 
 use crate::colour::ColourSpace;
-use crate::sampler::SampleRng;
+use crate::sampler::{SampleRng, jitter};
 use crate::spectrum::{Spectrum, WavelengthSampler};
 
 /// The stages for one spectrum.
@@ -32,7 +32,7 @@ pub fn probe(spectrum: &Spectrum, sampler: &WavelengthSampler, samples: u32, see
     let mut xyz = [0.0; 3];
     for s in 0..samples {
         let mut rng = SampleRng::new(seed, 0, s as u64);
-        let wl = sampler.sample(|_| rng.uniform());
+        let wl = sampler.sample(jitter(seed, 0, s, samples, rng.uniform()));
         let v = wl.to_xyz(&spectrum.sample(wl));
         for k in 0..3 {
             xyz[k] += v[k] / samples as f64;

@@ -6,7 +6,7 @@
 
 use crate::film::{Film, FilmRow};
 use crate::integrator::{Integrator, RayCounts};
-use crate::sampler::{SampleRng, strata};
+use crate::sampler::{SampleRng, jitter, strata};
 use crate::scene::Scene;
 use crate::settings::{PixelSampling, RenderSettings};
 use rayon::prelude::*;
@@ -16,6 +16,9 @@ use std::time::{Duration, Instant};
 pub struct Rendered {
     pub film: Film,
     pub counts: RayCounts,
+    /// Choosing the wavelength density and tabulating the scene's spectra over its
+    /// packets, before any ray.
+    pub spectral_time: Duration,
     pub trace_time: Duration,
     /// Samples whose radiance was NaN or infinite; they are left out of the film.
     pub nonfinite: u64,
@@ -51,10 +54,11 @@ impl Tally {
         self.first = self.first.or(o.first);
     }
 
-    fn into_rendered(self, film: Film, start: Instant) -> Rendered {
+    fn into_rendered(self, film: Film, spectral_time: Duration, start: Instant) -> Rendered {
         Rendered {
             film,
             counts: self.counts,
+            spectral_time,
             trace_time: start.elapsed(),
             nonfinite: self.nonfinite,
             first_nonfinite: self.first,
@@ -68,9 +72,11 @@ pub fn render(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Syn
     if settings.pixel_sampling == PixelSampling::Corners {
         return render_corners(scene, settings, on_row);
     }
-    let start = Instant::now();
+    let spectral_start = Instant::now();
     let camera = scene.camera.with_resolution(settings.width, settings.height);
     let integrator = Integrator::new(scene, settings);
+    let spectral_time = spectral_start.elapsed();
+    let start = Instant::now();
     let wavelengths = integrator.wavelengths();
     let (nx, ny) = strata(settings.spp);
 
@@ -87,8 +93,8 @@ pub fn render(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Syn
                     let (sx, sy) = (s % nx, s / nx);
                     let fx = x as f32 + (sx as f32 + rng.uniform()) / nx as f32;
                     let fy = y as f32 + (sy as f32 + rng.uniform()) / ny as f32;
-                    // Wavelengths for this sample
-                    let wl = wavelengths.sample(|_| rng.uniform());
+                    // Wavelengths for this sample, stratified over the pixel's samples
+                    let wl = wavelengths.sample(jitter(settings.seed, pixel, s, settings.spp, rng.uniform()));
                     // Trace and add to the film
                     let (l, hit) = integrator.camera_ray(&camera.ray(fx, fy), wl, &mut tally.counts);
                     let xyz = wl.to_xyz(&l);
@@ -109,15 +115,17 @@ pub fn render(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Syn
         film_rows.push(row);
     }
     let film = Film::from_rows(settings.width, settings.height, film_rows, settings.spp);
-    total.into_rendered(film, start)
+    total.into_rendered(film, spectral_time, start)
 }
 
 /// The SPD's sampling: one eye ray through every pixel corner, (w+1)×(h+1) in all,
 /// and each pixel the mean of its four corners. `on_row` is called per corner row.
 fn render_corners(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Sync)) -> Rendered {
-    let start = Instant::now();
+    let spectral_start = Instant::now();
     let camera = scene.camera.with_resolution(settings.width, settings.height);
     let integrator = Integrator::new(scene, settings);
+    let spectral_time = spectral_start.elapsed();
+    let start = Instant::now();
     let wavelengths = integrator.wavelengths();
     let (cw, ch) = (settings.width + 1, settings.height + 1);
 
@@ -131,7 +139,7 @@ fn render_corners(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() +
                 .map(|x| {
                     let corner = y as u64 * cw as u64 + x as u64;
                     let mut rng = SampleRng::new(settings.seed, corner, 0);
-                    let wl = wavelengths.sample(|_| rng.uniform());
+                    let wl = wavelengths.sample(rng.uniform());
                     let (l, hit) = integrator.camera_ray(&camera.ray(x as f32, y as f32), wl, &mut tally.counts);
                     let xyz = wl.to_xyz(&l);
                     (if tally.finite(&xyz, (x, y, 0)) { xyz } else { [0.0; 3] }, hit)
@@ -161,5 +169,5 @@ fn render_corners(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() +
         })
         .collect();
     let film = Film::from_rows(settings.width, settings.height, film_rows, 4);
-    total.into_rendered(film, start)
+    total.into_rendered(film, spectral_time, start)
 }

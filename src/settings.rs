@@ -17,7 +17,7 @@ pub const DISPERSION_TOLERANCE_PIXELS: f32 = 0.25;
 /// The SPD's maximum tree depth, the eye ray being depth 1.
 pub const SPD_DEPTH: u32 = 5;
 /// Default wavelength sampling; see docs/spectral-sampling.md.
-pub const DEFAULT_SAMPLING: WavelengthSampling = WavelengthSampling::Stratified;
+pub const DEFAULT_SAMPLING: WavelengthSampling = WavelengthSampling::Scene;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderSettings {

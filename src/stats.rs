@@ -50,9 +50,11 @@ pub struct Report {
     pub lights: usize,
     #[serde(flatten)]
     pub counts: RayCounts,
-    /// Seconds: reading the file, building the BVH, tracing, and all three.
+    /// Seconds: reading the file, building the BVH, choosing the wavelength density
+    /// and tabulating the scene's spectra over its packets, tracing, and all four.
     pub input_seconds: f64,
     pub setup_seconds: f64,
+    pub spectral_seconds: f64,
     pub trace_seconds: f64,
     pub total_seconds: f64,
     /// Every kind of ray per second of trace time.
@@ -94,8 +96,8 @@ impl std::fmt::Display for Report {
         )?;
         writeln!(
             f,
-            "  time: input {:.3} s, setup {:.3} s, trace {:.3} s, total {:.3} s",
-            self.input_seconds, self.setup_seconds, self.trace_seconds, self.total_seconds
+            "  time: input {:.3} s, setup {:.3} s, spectral setup {:.3} s, trace {:.3} s, total {:.3} s",
+            self.input_seconds, self.setup_seconds, self.spectral_seconds, self.trace_seconds, self.total_seconds
         )?;
         write!(f, "  {:.2} M rays/s", self.rays_per_second / 1e6)
     }

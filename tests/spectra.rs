@@ -25,16 +25,16 @@ fn a_constant_spectrum_of_one_has_y_of_one() {
     // Quadrature: exactly, for every packet size.
     let one = SampledSpectrum::splat(1.0);
     for n in [1, 3, 8, 16, 32] {
-        let sampler = WavelengthSampler::new(WavelengthSampling::Quadrature, n);
-        let wl = sampler.sample(|_| 0.5);
+        let sampler = WavelengthSampler::new(WavelengthSampling::Quadrature, n, None);
+        let wl = sampler.sample(0.5);
         assert!((wl.to_xyz(&one)[1] - 1.0).abs() < 1e-6, "n = {n}");
     }
     // Stratified: in expectation; the mean over many packets converges to 1.
-    let sampler = WavelengthSampler::new(WavelengthSampling::Stratified, 8);
+    let sampler = WavelengthSampler::new(WavelengthSampling::Stratified, 8, None);
     let mut rng = SampleRng::new(1, 2, 3);
     let trials = 20_000;
     let mean: f64 = (0..trials)
-        .map(|_| sampler.sample(|_| rng.uniform()).to_xyz(&one)[1])
+        .map(|_| sampler.sample(rng.uniform()).to_xyz(&one)[1])
         .sum::<f64>()
         / trials as f64;
     assert!((mean - 1.0).abs() < 2e-3, "stratified mean Y = {mean}");
@@ -42,10 +42,10 @@ fn a_constant_spectrum_of_one_has_y_of_one() {
 
 #[test]
 fn stratified_wavelengths_cover_the_range_one_per_stratum() {
-    let sampler = WavelengthSampler::new(WavelengthSampling::Stratified, 16);
+    let sampler = WavelengthSampler::new(WavelengthSampling::Stratified, 16, None);
     let mut rng = SampleRng::new(9, 9, 9);
     for _ in 0..100 {
-        let wl = sampler.sample(|_| rng.uniform());
+        let wl = sampler.sample(rng.uniform());
         for i in 0..16 {
             let lo = LAMBDA_MIN + (LAMBDA_MAX - LAMBDA_MIN) * i as f32 / 16.0;
             let hi = LAMBDA_MIN + (LAMBDA_MAX - LAMBDA_MIN) * (i + 1) as f32 / 16.0;

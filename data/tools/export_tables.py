@@ -47,7 +47,7 @@ def daylight_extension(name, wavelengths):
     return [DBASIS["S0"][w] + m1 * DBASIS["S1"][w] + m2 * DBASIS["S2"][w] for w in wavelengths]
 
 
-for name, file_name in [("D65", "D65"), ("D50", "D50"), ("A", "A"), ("FL2", "F2"), ("FL7", "F7"), ("FL11", "F11")]:
+for name, file_name in [("D65", "D65"), ("D50", "D50"), ("A", "A")]:
     sd = colour.SDS_ILLUMINANTS[name]
     rows = [(w, sd[w]) for w in sd.wavelengths if w >= 300]
     header = [
@@ -61,10 +61,39 @@ for name, file_name in [("D65", "D65"), ("D50", "D50"), ("A", "A"), ("FL2", "F2"
             f"{extra[0]:.0f}-830 nm: computed from the CIE daylight basis S0, S1, S2 (CIE 015:2018 sec. 4.1) "
             "at the illuminant's chromaticity, because the shipped table stops at 780 nm."
         )
-    if name.startswith("FL"):
-        header.append("The CIE table covers 380-780 nm; snell treats the illuminant as 0 outside it.")
-        rows = [(360, 0.0), (375, 0.0)] + rows + [(785, 0.0), (830, 0.0)]
     write(f"spectra/illuminant_{file_name}.csv", header, ["nm", "value"], rows)
+
+
+def series(path, names, columns, header):
+    """Several illuminants on one wavelength grid, one column each."""
+    sds = [colour.SDS_ILLUMINANTS[n] for n in names]
+    wavelengths = sds[0].wavelengths
+    assert all(np.array_equal(s.wavelengths, wavelengths) for s in sds)
+    write(path, header, ["nm"] + columns, [(w, *(s[w] for s in sds)) for w in wavelengths])
+
+
+series(
+    "spectra/illuminants_cie_f.csv",
+    [f"FL{i}" for i in range(1, 13)],
+    [f"F{i}" for i in range(1, 13)],
+    [
+        "CIE fluorescent illuminants F1-F12, relative spectral power distributions, 380-780 nm at 5 nm.",
+        f"Source: CIE 015:2018 tables, as shipped in colour-science {colour.__version__}, SDS_ILLUMINANTS['FL1'..'FL12'].",
+        "Outside 380-780 nm snell holds the end values, as colour-science's default extrapolation does.",
+    ],
+)
+LEDS = ["LED-B1", "LED-B2", "LED-B3", "LED-B4", "LED-B5", "LED-BH1", "LED-RGB1", "LED-V1", "LED-V2"]
+series(
+    "spectra/illuminants_cie_led.csv",
+    LEDS,
+    LEDS,
+    [
+        "CIE LED illuminants (phosphor-converted blue B1-B5, hybrid BH1, RGB1, violet-pumped V1-V2),",
+        "relative spectral power distributions, 380-780 nm at 5 nm.",
+        f"Source: CIE 015:2018 tables, as shipped in colour-science {colour.__version__}, SDS_ILLUMINANTS['LED-*'].",
+        "Outside 380-780 nm snell holds the end values, as colour-science's default extrapolation does.",
+    ],
+)
 
 write(
     "spectra/rgb_basis_mallett2019.csv",

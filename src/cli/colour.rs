@@ -11,7 +11,7 @@ use crate::colour::ColourSpace;
 use crate::probe::probe;
 use crate::scene::{SpectrumKind, parse_spectrum};
 use crate::settings::{DEFAULT_SAMPLING, DEFAULT_WAVELENGTHS};
-use crate::spectrum::{MAX_WAVELENGTHS, Spectrum, WavelengthSampler, WavelengthSampling};
+use crate::spectrum::{Emitters, MAX_WAVELENGTHS, Spectrum, WavelengthSampler, WavelengthSampling};
 use anyhow::{Context, Result, anyhow, bail};
 use std::path::Path;
 
@@ -87,17 +87,25 @@ pub fn run(args: &ColourArgs) -> Result<()> {
         bail!("--samples must be at least 1");
     }
     let parse = |text: &str, kind| parse_spectrum(text, kind, Path::new(".")).map_err(|m| anyhow!(m));
-    let (spectrum, reflectance_range) = match (&args.emission, &args.reflectance, &args.illuminant) {
-        (Some(e), None, None) => (parse(e, SpectrumKind::Illuminant).context("--emission")?, None),
+    let (spectrum, emitter, reflectance_range) = match (&args.emission, &args.reflectance, &args.illuminant) {
+        (Some(e), None, None) => {
+            let e = parse(e, SpectrumKind::Illuminant).context("--emission")?;
+            (e.clone(), e, None)
+        }
         (None, Some(r), Some(i)) => {
             let r = parse(r, SpectrumKind::Reflectance).context("--reflectance")?;
             let i = parse(i, SpectrumKind::Illuminant).context("--illuminant")?;
             let lit = Spectrum::from_fn(|l| (r.eval(l as f32) * i.eval(l as f32)) as f64);
-            (lit, Some([r.min_value(), r.max_value()]))
+            (lit, i, Some([r.min_value(), r.max_value()]))
         }
         _ => bail!("give --emission, or --reflectance with --illuminant, or --spaces"),
     };
-    let sampler = WavelengthSampler::new(args.wavelength_sampling, args.wavelengths as usize);
+    // The wavelength density a scene lit by this emitter would get
+    let emitters = match args.wavelength_sampling {
+        WavelengthSampling::Scene => Emitters::of([&emitter]),
+        _ => None,
+    };
+    let sampler = WavelengthSampler::new(args.wavelength_sampling, args.wavelengths as usize, emitters.as_ref());
     let p = probe(&spectrum, &sampler, args.samples, args.seed, args.colour_space);
     #[derive(serde::Serialize)]
     struct Out {

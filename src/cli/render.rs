@@ -166,8 +166,10 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         counts: rendered.counts,
         input_seconds: scene.times.input.as_secs_f64(),
         setup_seconds: scene.times.setup.as_secs_f64(),
+        spectral_seconds: rendered.spectral_time.as_secs_f64(),
         trace_seconds: rendered.trace_time.as_secs_f64(),
-        total_seconds: (scene.times.input + scene.times.setup + rendered.trace_time).as_secs_f64(),
+        total_seconds: (scene.times.input + scene.times.setup + rendered.spectral_time + rendered.trace_time)
+            .as_secs_f64(),
         rays_per_second: rendered.counts.total() as f64 / rendered.trace_time.as_secs_f64().max(1e-9),
     };
     if let Some(path) = &args.stats_json {
@@ -183,7 +185,7 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         eprintln!(
             "wrote {}: preprocess {:.3} s, trace {:.3} s, {} rays ({} camera, {} reflection, {} refraction, {} shadow), {:.2} Mrays/s",
             output.display(),
-            preprocess.as_secs_f64(),
+            (preprocess + rendered.spectral_time).as_secs_f64(),
             secs,
             c.total(),
             c.camera,

@@ -18,7 +18,9 @@ use crate::media::Media;
 use crate::optics::reflect;
 use crate::scene::{Incident, Material, Scene, ShadingMode};
 use crate::settings::{Dispersion, RenderSettings};
-use crate::spectrum::{SampledSpectrum, Spectrum, Tabulated, TabulatedIor, WavelengthSampler, Wavelengths};
+use crate::spectrum::{
+    Emitters, SampledSpectrum, Spectrum, Tabulated, TabulatedIor, WavelengthSampler, WavelengthSampling, Wavelengths,
+};
 pub use crate::stats::RayCounts;
 use dielectric::Side;
 use glam::Vec3A;
@@ -73,7 +75,11 @@ struct Local<'h> {
 
 impl<'a> Integrator<'a> {
     pub fn new(scene: &'a Scene, settings: &RenderSettings) -> Integrator<'a> {
-        let sampler = WavelengthSampler::new(settings.sampling, settings.wavelengths);
+        let emitters = match settings.sampling {
+            WavelengthSampling::Scene => Emitters::of(scene.emitters()),
+            _ => None,
+        };
+        let sampler = WavelengthSampler::new(settings.sampling, settings.wavelengths, emitters.as_ref());
         let tab = |s: &Spectrum| Tabulated::new(s, &sampler);
         let materials = scene
             .materials

@@ -6,7 +6,7 @@ use super::{Camera, Falloff, Light, LightShape, Location, Material, Scene, Scene
 use crate::accel::Accel;
 use crate::geometry::{Geometry, Primitive, Sphere, Transform, load_obj};
 use crate::ior::Ior;
-use crate::spectrum::{Spectrum, illuminant, planck, rgb_illuminant, rgb_reflectance};
+use crate::spectrum::{Spectrum, illuminant, planck, rgb_illuminant, rgb_reflectance, rgb_unbounded};
 use glam::{Affine3A, Mat3A, Vec3, Vec3A};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -16,8 +16,10 @@ use std::path::{Path, PathBuf};
 pub enum SpectrumKind {
     /// K_A, K_D, K_S, K_T: RGB becomes a reflectance in [0, 1].
     Reflectance,
-    /// Emission, light intensity, background: RGB scales D65.
+    /// Emission, light intensity, background: RGB scales D65, with no upper bound.
     Illuminant,
+    /// Absorption σ_a per unit length: RGB becomes a spectrum with no upper bound.
+    Coefficient,
 }
 
 /// Where errors point: the file, its text, and the folder for relative paths.
@@ -165,6 +167,7 @@ fn spectrum(ctx: &Ctx, def: &SpectrumDef, kind: SpectrumKind) -> Result<Spectrum
         SpectrumDef::Rgb(rgb) => match kind {
             SpectrumKind::Reflectance => rgb_reflectance(f32s(rgb)),
             SpectrumKind::Illuminant => rgb_illuminant(f32s(rgb)),
+            SpectrumKind::Coefficient => rgb_unbounded(f32s(rgb)),
         },
         SpectrumDef::Illuminant { name, scale } => illuminant(*name).scaled(*scale as f32),
         SpectrumDef::Blackbody { kelvin, scale } => {
@@ -233,7 +236,7 @@ fn material(ctx: &Ctx, def: &MaterialDef) -> Result<Material, String> {
 fn absorption(ctx: &Ctx, def: &MaterialDef) -> Result<Spectrum, String> {
     match (&def.absorption, &def.transmittance, def.transmittance_distance) {
         (None, None, None) => Ok(Spectrum::ZERO),
-        (Some(a), None, None) => spectrum(ctx, a, SpectrumKind::Reflectance).map_err(|m| format!("absorption: {m}")),
+        (Some(a), None, None) => spectrum(ctx, a, SpectrumKind::Coefficient).map_err(|m| format!("absorption: {m}")),
         (None, Some(t), Some(d)) => {
             let t = spectrum(ctx, t, SpectrumKind::Reflectance).map_err(|m| format!("transmittance: {m}"))?;
             if t.min_value() <= 0.0 || t.max_value() > 1.0 {

@@ -104,6 +104,14 @@ impl Scene {
         Ok(scene)
     }
 
+    /// Every spectrum the scene emits: light intensities and ambients, emissive
+    /// materials, the background. The wavelength density is built from these.
+    pub fn emitters(&self) -> impl Iterator<Item = &Spectrum> {
+        let lights = self.lights.iter().flat_map(|l| [&l.intensity, &l.ambient]);
+        let materials = self.materials.iter().map(|m| &m.emission);
+        lights.chain(materials).chain(std::iter::once(&self.background))
+    }
+
     /// True when some material's index of refraction varies with wavelength.
     pub fn has_dispersion(&self) -> bool {
         self.materials

@@ -8,13 +8,17 @@
 //! tabulated samples). Wavelengths are in nanometres throughout.
 
 mod blackbody;
+mod density;
+mod interpolate;
 mod rgb;
 mod sampled;
 mod tables;
 mod tabulated;
 
 pub use blackbody::planck;
-pub use rgb::{rgb_illuminant, rgb_reflectance};
+pub use density::{Emitters, SCENE_WEIGHTS, WavelengthDensity};
+pub(crate) use interpolate::linear as interpolate_linear;
+pub use rgb::{rgb_illuminant, rgb_reflectance, rgb_unbounded};
 pub use sampled::{
     JITTER_LEVELS, MAX_WAVELENGTHS, SampledSpectrum, WavelengthSampler, WavelengthSampling, Wavelengths, cmf_at,
 };
@@ -68,10 +72,21 @@ impl Spectrum {
         Spectrum::Dense(Arc::new(DenseTable::new(table)))
     }
 
-    /// A dense spectrum from tabulated `(nm, value)` samples, sorted by wavelength.
-    /// Between samples it is linear; outside them it holds the end values.
+    /// A dense spectrum from tabulated `(nm, value)` samples, sorted by wavelength:
+    /// Sprague-interpolated at a uniform step, linear otherwise, the end values held
+    /// outside ([`interpolate`]). Samples are never negative, and where Sprague's
+    /// quintic overshoots below zero next to a sharp line, it is clamped to zero.
     pub fn from_samples(samples: &[(f64, f64)]) -> Spectrum {
-        Spectrum::from_fn(|lambda| interpolate(samples, lambda))
+        let f = interpolate::Interpolant::new(samples);
+        Spectrum::from_fn(|lambda| f.eval(lambda).max(0.0))
+    }
+
+    /// A dense spectrum from sorted `(nm, value)` samples, linear between them and
+    /// holding the end values outside: how the CIE illuminant tables are read
+    /// (CIE 015 recommends linear interpolation for the D series, and colour-science
+    /// reads every illuminant that way).
+    pub fn from_samples_linear(samples: &[(f64, f64)]) -> Spectrum {
+        Spectrum::from_fn(|lambda| interpolate::linear(samples, lambda))
     }
 
     /// The value at `lambda` nm.
@@ -167,30 +182,5 @@ impl Spectrum {
     /// Y of [`Spectrum::xyz`].
     pub fn luminance(&self) -> f64 {
         self.xyz()[1]
-    }
-}
-
-/// Linear interpolation in sorted `(x, y)` samples, holding the end values outside.
-pub(crate) fn interpolate(samples: &[(f64, f64)], x: f64) -> f64 {
-    match samples {
-        [] => 0.0,
-        [only] => only.1,
-        _ => {
-            let first = samples[0];
-            let last = samples[samples.len() - 1];
-            if x <= first.0 {
-                return first.1;
-            }
-            if x >= last.0 {
-                return last.1;
-            }
-            let j = samples.partition_point(|s| s.0 <= x);
-            let (x0, y0) = samples[j - 1];
-            let (x1, y1) = samples[j];
-            if x1 == x0 {
-                return y1;
-            }
-            y0 + (y1 - y0) * (x - x0) / (x1 - x0)
-        }
     }
 }

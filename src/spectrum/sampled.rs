@@ -4,7 +4,8 @@
 //! and lanes whose path throughput is zero (after a dispersive split), carry nothing:
 //! their film weight is zero, so the arithmetic on them is harmless.
 
-use super::{DENSE_LEN, LAMBDA_MAX, LAMBDA_MIN, cie_cmf, cie_y_integral};
+use super::{DENSE_LEN, Emitters, LAMBDA_MAX, LAMBDA_MIN, SCENE_WEIGHTS, WavelengthDensity, cie_cmf, cie_y_integral};
+use rayon::prelude::*;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Sub};
 
 /// The largest packet: the fixed width of every [`SampledSpectrum`].
@@ -112,8 +113,14 @@ impl MulAssign for SampledSpectrum {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum WavelengthSampling {
+    /// Like `stratified`, but the strata are equal slices of probability under a
+    /// density built from the scene's emitters (weighted by the colour-matching
+    /// functions) mixed with the uniform one ([`WavelengthDensity`]), so spiky
+    /// lights are sampled where their lines are. A scene whose emitters are all flat
+    /// gets exactly `stratified`.
+    Scene,
     /// One wavelength in each of `n` equal strata of 360–830 nm, all strata shifted by
-    /// one jitter drawn afresh for every pixel sample. Unbiased (to a 1/256-stratum
+    /// one jitter, stratified over the pixel's samples. Unbiased (to a 1/256-stratum
     /// grid); its colour noise falls as spp grows.
     Stratified,
     /// The centres of `n` equal bins, weighted by the CMFs integrated over each bin.
@@ -205,10 +212,15 @@ pub struct WavelengthSampler {
     mode: WavelengthSampling,
     packets: Vec<Wavelengths>,
     id: u32,
+    /// Scene sampling: the mixture weight α it chose (0 is uniform).
+    scene_weight: Option<f64>,
 }
 
 /// Jitter levels per stratum for stratified sampling.
 pub const JITTER_LEVELS: usize = 256;
+
+/// Scene sampling scores each candidate density on every this-many-th jitter level.
+const CHOICE_STRIDE: usize = 16;
 
 /// The CIE CMFs at any wavelength, linear between the 1 nm samples.
 pub fn cmf_at(lambda: f32) -> [f64; 3] {
@@ -220,20 +232,58 @@ pub fn cmf_at(lambda: f32) -> [f64; 3] {
 }
 
 impl WavelengthSampler {
-    /// `n` must be in 1..=MAX_WAVELENGTHS (the settings check it).
-    pub fn new(mode: WavelengthSampling, n: usize) -> Self {
+    /// `n` must be in 1..=MAX_WAVELENGTHS (the settings check it). `emitters` are the
+    /// scene's ([`Emitters::of`]); only `Scene` sampling reads them, and without any it
+    /// samples uniformly.
+    pub fn new(mode: WavelengthSampling, n: usize, emitters: Option<&Emitters>) -> Self {
         assert!((1..=MAX_WAVELENGTHS).contains(&n));
         static NEXT_ID: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(NO_SAMPLER + 1);
         let id = NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let mut packets = match mode {
-            WavelengthSampling::Quadrature => vec![quadrature(n)],
-            WavelengthSampling::Stratified => (0..JITTER_LEVELS).map(|q| shifted_lattice(n, q)).collect(),
+        let uniform = || (0..JITTER_LEVELS).map(|q| shifted_lattice(n, q)).collect::<Vec<_>>();
+        let (mut packets, scene_weight) = match (mode, emitters) {
+            (WavelengthSampling::Quadrature, _) => (vec![quadrature(n)], None),
+            (WavelengthSampling::Stratified, _) => (uniform(), None),
+            (WavelengthSampling::Scene, None) => (uniform(), Some(0.0)),
+            (WavelengthSampling::Scene, Some(e)) => {
+                // The mixture weight whose packets have the least expected error,
+                // scored on every CHOICE_STRIDE-th jitter level, candidates in parallel
+                let score = |alpha: f64| {
+                    let levels = (CHOICE_STRIDE / 2..JITTER_LEVELS).step_by(CHOICE_STRIDE);
+                    let packets: Vec<Wavelengths> = match e.density(alpha) {
+                        Some(d) => levels.map(|q| importance_lattice(n, q, &d)).collect(),
+                        None => levels.map(|q| shifted_lattice(n, q)).collect(),
+                    };
+                    e.expected_error(&packets)
+                };
+                let errors: Vec<f64> = SCENE_WEIGHTS.par_iter().map(|a| score(*a)).collect();
+                // The first of the least, so ties go to the smaller weight
+                let best = (0..SCENE_WEIGHTS.len()).fold(0, |b, i| if errors[i] < errors[b] { i } else { b });
+                let alpha = SCENE_WEIGHTS[best];
+                match e.density(alpha) {
+                    Some(d) => {
+                        let packets = (0..JITTER_LEVELS).into_par_iter().map(|q| importance_lattice(n, q, &d));
+                        (packets.collect(), Some(alpha))
+                    }
+                    None => (uniform(), Some(0.0)),
+                }
+            }
         };
         for (i, p) in packets.iter_mut().enumerate() {
             p.sampler = id;
             p.index = i as u32;
         }
-        WavelengthSampler { mode, packets, id }
+        WavelengthSampler {
+            mode,
+            packets,
+            id,
+            scene_weight,
+        }
+    }
+
+    /// For scene sampling, the weight α of the scene's shape in the density it chose
+    /// (0: uniform); None for the other modes.
+    pub fn scene_weight(&self) -> Option<f64> {
+        self.scene_weight
     }
 
     /// Every packet this sampler can return, in index order.
@@ -245,13 +295,15 @@ impl WavelengthSampler {
         self.id
     }
 
-    /// The packet for one sample; `u` gives uniform numbers in [0, 1).
+    /// The packet for one sample, from its jitter `u` in [0, 1): the sample's own
+    /// stratum of the pixel's samples plus a uniform offset within it (see
+    /// `sampler::jitter`). Quadrature ignores it.
     #[inline]
-    pub fn sample(&self, mut u: impl FnMut(usize) -> f32) -> &Wavelengths {
+    pub fn sample(&self, u: f32) -> &Wavelengths {
         match self.mode {
             WavelengthSampling::Quadrature => &self.packets[0],
-            WavelengthSampling::Stratified => {
-                let q = ((u(0) * JITTER_LEVELS as f32) as usize).min(JITTER_LEVELS - 1);
+            WavelengthSampling::Scene | WavelengthSampling::Stratified => {
+                let q = ((u * JITTER_LEVELS as f32) as usize).min(JITTER_LEVELS - 1);
                 &self.packets[q]
             }
         }
@@ -272,6 +324,25 @@ fn shifted_lattice(n: usize, q: usize) -> Wavelengths {
         .map(|i| (LAMBDA_MIN as f64 + (i as f64 + jitter) * width) as f32)
         .collect();
     Wavelengths::new(&lambdas, |_, l| cmf_at(l).map(|c| (c * norm) as f32))
+}
+
+/// The scene-density packet for jitter level `q`: lane i at the wavelength where the
+/// density's CDF is `(i + (q + ½) / JITTER_LEVELS) / n`, so each lane is distributed
+/// by the density restricted to its slice of probability, with density `n p(λ)`
+/// there; its film weight `cmf(λ) / (n p(λ) ∫ȳ)` makes the sum over lanes an unbiased
+/// estimate of `∫ L cmf dλ / ∫ȳ`. Lanes stay in wavelength order.
+fn importance_lattice(n: usize, q: usize, density: &WavelengthDensity) -> Wavelengths {
+    debug_assert!(q < JITTER_LEVELS);
+    let jitter = (q as f64 + 0.5) / JITTER_LEVELS as f64;
+    let mut lambdas = [0.0f32; MAX_WAVELENGTHS];
+    let mut pdfs = [0.0f64; MAX_WAVELENGTHS];
+    for i in 0..n {
+        let (l, p) = density.invert((i as f64 + jitter) / n as f64);
+        lambdas[i] = l as f32;
+        pdfs[i] = p;
+    }
+    let norm = 1.0 / (n as f64 * cie_y_integral());
+    Wavelengths::new(&lambdas[..n], |i, l| cmf_at(l).map(|c| (c * norm / pdfs[i]) as f32))
 }
 
 /// Bin centres, each weighted by the CMFs integrated over its bin (linear between the

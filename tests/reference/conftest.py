@@ -54,16 +54,27 @@ def read_csv(path):
 
 
 def sd(wavelengths, values, name="sd"):
-    """A spectral distribution on 360-830 nm at 1 nm, linear between the given samples
-    and constant past their ends: how snell reads tabulated spectra."""
+    """A spectral distribution on 360-830 nm at 1 nm, interpolated as colour-science
+    does by default (Sprague for six or more samples at a uniform step) and held
+    constant past the ends; linear between fewer or uneven samples, as snell reads
+    them."""
+    wavelengths, values = np.asarray(wavelengths, float), np.asarray(values, float)
+    steps = np.diff(wavelengths)
+    if len(wavelengths) >= 6 and np.allclose(steps, steps[0]):
+        return colour.SpectralDistribution(values, wavelengths, name=name).align(SHAPE)
     grid = np.arange(360, 831, 1.0)
     return colour.SpectralDistribution(np.interp(grid, wavelengths, values), grid, name=name)
 
 
+# snell's illuminant names for colour-science's.
+ILLUMINANTS = {"D65": "D65", "D50": "D50", "A": "A"}
+ILLUMINANTS.update({f"F{i}": f"FL{i}" for i in range(1, 13)})
+ILLUMINANTS.update({n: n for n in ["LED-B1", "LED-B2", "LED-B3", "LED-B4", "LED-B5", "LED-BH1", "LED-RGB1", "LED-V1", "LED-V2"]})
+
+
 def illuminant(name):
-    """A CIE illuminant from snell's own data table (the same samples snell embeds)."""
-    _, rows = read_csv(DATA / "spectra" / f"illuminant_{name}.csv")
-    return sd(rows[:, 0], rows[:, 1], name)
+    """A CIE illuminant from colour-science's own tables (not snell's copy)."""
+    return colour.SDS_ILLUMINANTS[ILLUMINANTS[name]].copy()
 
 
 def xyz_reference(sd_, illuminant_=None, cmfs=CMFS):

@@ -1,5 +1,7 @@
-"""The 24 ColorChecker patches rendered by snell under D65 and illuminant A, against
-colour-science's sd_to_XYZ + XYZ_to_RGB of the same spectra."""
+"""The 24 ColorChecker patches rendered by snell under CIE illuminants, against
+colour-science's sd_to_XYZ + XYZ_to_RGB of the same spectra: patch means at accurate
+settings, every pixel at the defaults under spiky lights, and the 1 nm stage under every
+named illuminant."""
 
 import numpy as np
 import pytest
@@ -62,6 +64,16 @@ def errors(snell_rgb, ref_xyz):
     return np.array([delta_e(rgb_to_xyz @ s, r) for s, r in zip(snell_rgb, ref_xyz)])
 
 
+def patch_pixels():
+    """Per pixel, the patch it lies wholly inside, or -1 on a patch border (where a
+    pixel mixes two patches)."""
+    idx = -np.ones((ROWS * PX, COLS * PX), dtype=int)
+    for i in range(COLS * ROWS):
+        col, row = i % COLS, i // COLS
+        idx[row * PX + 1 : (row + 1) * PX - 1, col * PX + 1 : (col + 1) * PX - 1] = i
+    return idx
+
+
 @pytest.fixture(scope="module")
 def rendered(tmp_path_factory):
     """Per-patch RGB from snell's EXR: accurate settings, and the defaults."""
@@ -107,3 +119,62 @@ def test_suite_catches_a_wrong_white(rendered):
     de = errors(rendered[("accurate", "D65")], wrong)
     report(f"fault check: a D65->D50 adaptation gives max CIEDE2000 {de.max():.3f}")
     assert de.max() > 0.05
+
+
+# Per-pixel limits at the defaults (spp 1): the targets of docs/colour-accuracy.md.
+PIXEL_LIMITS = {"mean": 0.5, "p95": 1.5}
+
+
+@pytest.mark.parametrize("light", ["F11", "F2", "LED-B1", "LED-RGB1"])
+def test_every_pixel_at_the_defaults_under_spiky_lights(tmp_path, light):
+    """Each pixel inside a patch, not a patch average: colour noise is per pixel."""
+    exr, _ = render(tmp_path, scene(light), name=f"pixels-{light}")
+    rgb = read_exr(exr)[1][..., :3].astype(np.float64)
+    idx = patch_pixels()
+    inside = idx >= 0
+    ref_xyz, _ = reference_rgb(light)
+    xyz = rgb[inside] @ np.linalg.inv(matrix("srgb")).T
+    de = delta_e(xyz, ref_xyz[idx[inside]])
+    mean, p95, worst = de.mean(), np.percentile(de, 95), de.max()
+    report(f"ColorChecker under {light}, every pixel at the defaults: CIEDE2000 mean {mean:.3f}, p95 {p95:.3f}, max {worst:.3f}")
+    assert mean <= PIXEL_LIMITS["mean"], mean
+    assert p95 <= PIXEL_LIMITS["p95"], p95
+    assert worst <= 4.0, f"worst pixel {worst:.3f}"
+
+
+def test_uniform_sampling_misses_the_limits_under_f11(tmp_path):
+    """The per-pixel test can fail: uniform stratified sampling is far outside it."""
+    exr, _ = render(tmp_path, scene("F11"), "--wavelength-sampling", "stratified", name="pixels-uniform")
+    rgb = read_exr(exr)[1][..., :3].astype(np.float64)
+    idx = patch_pixels()
+    ref_xyz, _ = reference_rgb("F11")
+    de = delta_e(rgb[idx >= 0] @ np.linalg.inv(matrix("srgb")).T, ref_xyz[idx[idx >= 0]])
+    report(f"fault check: uniform stratified sampling under F11 gives per-pixel mean CIEDE2000 {de.mean():.2f}")
+    assert de.mean() > 5 * PIXEL_LIMITS["mean"]
+
+
+def test_the_1nm_stage_matches_colour_science_under_every_illuminant():
+    """snell's 1 nm XYZ against colour-science's own illuminant and ColorChecker data
+    by its default interpolation: linear for its illuminant tables, Sprague for a 5 nm
+    reflectance, the end values held."""
+    from conftest import ILLUMINANTS, probe
+
+    checker = colour.SDS_COLOURCHECKERS["ColorChecker N Ohta"]
+    cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"].copy().align(colour.SpectralShape(360, 830, 1))
+    worst, worst_e308 = {}, {}
+    for light in ILLUMINANTS:
+        ill = illuminant(light)
+        de, de_e308 = [], []
+        for patch in checker.values():
+            samples = ", ".join(f"[{w:g}, {v:.10g}]" for w, v in zip(patch.wavelengths, patch.values))
+            p = probe("--reflectance", f"{{ samples = [{samples}] }}", "--illuminant", f'{{ illuminant = "{light}" }}',
+                      "--samples", "1")
+            ref = colour.sd_to_XYZ(patch.copy(), cmfs, ill, method="Integration") / 100
+            de.append(delta_e(p["xyz_1nm"], ref))
+            # colour-science's default method, ASTM E308, for the record
+            de_e308.append(delta_e(p["xyz_1nm"], colour.sd_to_XYZ(patch.copy(), cmfs, ill) / 100))
+        worst[light], worst_e308[light] = max(de), max(de_e308)
+    line = ", ".join(f"{k} {v:.4f}" for k, v in worst.items())
+    report(f"1 nm stage against colour-science's data and default interpolation, max CIEDE2000 per light: {line}")
+    report(f"  and against its ASTM E308 method: max {max(worst_e308.values()):.3f} ({max(worst_e308, key=worst_e308.get)})")
+    assert max(worst.values()) <= 0.05, worst
