@@ -72,3 +72,19 @@ def test_probe_stages_are_consistent():
                   "--colour-space", space, "--samples", "16")
         assert np.allclose(matrix(space) @ np.array(p["xyz"]), p["rgb"], atol=1e-6)
         assert np.allclose(matrix(space) @ np.array(p["xyz_1nm"]), p["rgb_1nm"], atol=1e-6)
+
+
+def test_every_named_illuminant_has_its_published_chromaticity():
+    """snell's 24 named illuminants against the CIE's published xy (colour-science's
+    CCS_ILLUMINANTS, given to four decimals for the F and LED series)."""
+    from conftest import ILLUMINANTS
+
+    published = colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]
+    worst = 0.0
+    for name, key in ILLUMINANTS.items():
+        p = probe("--emission", f'{{ illuminant = "{name}" }}', "--samples", "1")
+        assert abs(p["xyz_1nm"][1] - 1.0) < 1e-6, name
+        d = np.abs(xy(p["xyz_1nm"]) - published[key]).max()
+        worst = max(worst, d)
+        assert d < 3e-4, (name, xy(p["xyz_1nm"]), published[key])
+    report(f"named illuminants: xy within {worst:.1e} of the published values ({len(ILLUMINANTS)} lights)")
