@@ -13,7 +13,8 @@ pub struct Probe {
     /// XYZ by the 1 nm sum over 360–830 nm: the film's target value.
     pub xyz_1nm: [f64; 3],
     /// XYZ as the renderer estimates it: the mean over `samples` packets drawn by the
-    /// render's wavelength sampler and integrated by `Wavelengths::to_xyz`.
+    /// render's wavelength sampler (their jitter stratified over the samples, as a
+    /// pixel's are) and integrated by `Wavelengths::to_xyz`.
     pub xyz: [f64; 3],
     /// `xyz` in the chosen output space.
     pub rgb: [f64; 3],

@@ -19,6 +19,8 @@ pub struct Rendered {
     /// Choosing the wavelength density and tabulating the scene's spectra over its
     /// packets, before any ray.
     pub spectral_time: Duration,
+    /// Scene wavelength sampling: the weight α of the emitters in the density it chose.
+    pub scene_weight: Option<f64>,
     pub trace_time: Duration,
     /// Samples whose radiance was NaN or infinite; they are left out of the film.
     pub nonfinite: u64,
@@ -54,11 +56,12 @@ impl Tally {
         self.first = self.first.or(o.first);
     }
 
-    fn into_rendered(self, film: Film, spectral_time: Duration, start: Instant) -> Rendered {
+    fn into_rendered(self, film: Film, integrator: &Integrator, spectral_time: Duration, start: Instant) -> Rendered {
         Rendered {
             film,
             counts: self.counts,
             spectral_time,
+            scene_weight: integrator.wavelengths().scene_weight(),
             trace_time: start.elapsed(),
             nonfinite: self.nonfinite,
             first_nonfinite: self.first,
@@ -115,7 +118,7 @@ pub fn render(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Syn
         film_rows.push(row);
     }
     let film = Film::from_rows(settings.width, settings.height, film_rows, settings.spp);
-    total.into_rendered(film, spectral_time, start)
+    total.into_rendered(film, &integrator, spectral_time, start)
 }
 
 /// The SPD's sampling: one eye ray through every pixel corner, (w+1)×(h+1) in all,
@@ -169,5 +172,5 @@ fn render_corners(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() +
         })
         .collect();
     let film = Film::from_rows(settings.width, settings.height, film_rows, 4);
-    total.into_rendered(film, spectral_time, start)
+    total.into_rendered(film, &integrator, spectral_time, start)
 }

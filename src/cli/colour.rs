@@ -35,7 +35,9 @@ pub struct ColourArgs {
     /// Wavelength sampling, as for `render`.
     #[arg(long, value_enum, default_value_t = DEFAULT_SAMPLING)]
     pub wavelength_sampling: WavelengthSampling,
-    /// Packets to average in the renderer's estimate.
+    /// Packets to average in the renderer's estimate, as a pixel's samples (their
+    /// wavelength jitter stratified over them). With `scene` sampling the density is
+    /// the one a scene lit by this light would get.
     #[arg(long, default_value_t = 1024)]
     pub samples: u32,
     /// Seed of the sample generator.

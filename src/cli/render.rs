@@ -141,6 +141,7 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         settings: settings.clone(),
         background_is_black: scene.background.is_zero(),
         colour_space: args.colour_space.unwrap_or_default(),
+        scene_weight: rendered.scene_weight,
     };
     ExrWriter.write(&rendered.film, &info, &output)?;
     if let Some(png) = &args.preview {

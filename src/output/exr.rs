@@ -39,6 +39,9 @@ impl ImageWriter for ExrWriter {
             "snell:wavelengthSampling",
             AttributeValue::Text(Text::from(format!("{:?}", s.sampling).to_lowercase().as_str())),
         );
+        if let Some(alpha) = info.scene_weight {
+            put("snell:wavelengthSceneWeight", AttributeValue::F32(alpha as f32));
+        }
         put("snell:maxDepth", AttributeValue::I32(s.max_depth as i32));
         put("snell:cutoff", AttributeValue::F32(s.cutoff));
         put(

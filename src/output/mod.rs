@@ -23,6 +23,8 @@ pub struct ImageInfo {
     pub background_is_black: bool,
     /// The RGB space of the pixels.
     pub colour_space: crate::colour::ColourSpace,
+    /// Scene wavelength sampling: the weight of the scene's emitters in the density.
+    pub scene_weight: Option<f64>,
 }
 
 /// A file format the film can be written in.

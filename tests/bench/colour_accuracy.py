@@ -5,9 +5,12 @@ For every light, wavelength-sampling mode and spp, snell renders the 24 patches
 (N. Ohta's 5 nm reflectances) lit head-on by a directional light of that illuminant,
 and every pixel inside a patch is compared with colour-science's XYZ of the same
 patch under the same light: its own tables (SDS_COLOURCHECKERS, SDS_ILLUMINANTS), its
-default interpolation (Sprague for 5 nm data) and the 1 nm integration. Reported: the
-per-pixel mean, 95th percentile and maximum CIEDE2000, and the median trace time of
-three runs. Pixels on a patch border mix two patches and are left out.
+default interpolation (linear for its illuminants, Sprague for the 5 nm reflectances)
+and the 1 nm integration. Reported: the per-pixel mean, 95th percentile and maximum
+CIEDE2000, the median trace time of three runs, and the median time spent before
+tracing on the wavelength packets and the spectra tabulated over them (`scene` mode
+chooses its density there). Pixels on a patch border mix two patches and are left
+out.
 
 Run (after tests/run.sh has built the venv and snell):
     target/reference-venv/bin/python tests/bench/colour_accuracy.py [--quick] [--plot]
@@ -96,7 +99,8 @@ def render(tmp, text, mode, spp, seed=1):
         check=True,
     )
     xyz = np.array(json.loads(film.read_text())["xyz"]).reshape(ROWS * PX, COLS * PX, 3)
-    return xyz, json.loads(stats.read_text())["trace_seconds"]
+    s = json.loads(stats.read_text())
+    return xyz, s["trace_seconds"], s["spectral_seconds"]
 
 
 def main():
@@ -105,21 +109,23 @@ def main():
     idx = patch_index()
     inside = idx >= 0
     rows = []
-    print("light,mode,spp,trace_seconds,mean_de2000,p95_de2000,max_de2000")
+    print("light,mode,spp,trace_seconds,spectral_seconds,mean_de2000,p95_de2000,max_de2000")
     with tempfile.TemporaryDirectory() as tmp:
         for light in LIGHTS:
             text = scene(light)
             ref = reference_xyz(light)[idx[inside]]
             for mode in MODES:
                 for spp in SPPS:
-                    times = []
+                    times, spectral = [], []
                     for _ in range(runs):
-                        xyz, t = render(tmp, text, mode, spp)
+                        xyz, t, s = render(tmp, text, mode, spp)
                         times.append(t)
+                        spectral.append(s)
                     de = delta_e(xyz[inside], ref)
-                    row = (light, mode, spp, float(np.median(times)), de.mean(), np.percentile(de, 95), de.max())
+                    row = (light, mode, spp, float(np.median(times)), float(np.median(spectral)),
+                           de.mean(), np.percentile(de, 95), de.max())
                     rows.append(row)
-                    print("{},{},{},{:.4f},{:.4f},{:.4f},{:.4f}".format(*row), flush=True)
+                    print("{},{},{},{:.4f},{:.5f},{:.4f},{:.4f},{:.4f}".format(*row), flush=True)
     if "--plot" in sys.argv:
         plot(rows)
 
@@ -134,7 +140,7 @@ def plot(rows):
     fig, axes = plt.subplots(1, len(lights), figsize=(3.0 * len(lights), 3.2), sharey=True)
     for ax, light in zip(axes, lights):
         for mode, style in zip(MODES, ["o-", "s--", "^:"]):
-            pts = [(r[3], r[4]) for r in rows if r[0] == light and r[1] == mode]
+            pts = [(r[3], r[5]) for r in rows if r[0] == light and r[1] == mode]
             ax.loglog(*zip(*pts), style, label=mode)
         ax.set_title(light)
         ax.set_xlabel("trace time (s)")

@@ -23,7 +23,7 @@ for ax, scene in zip(axes, scenes):
             series[(r["mode"], int(r["wavelengths"]))].append((float(r["seconds"]), float(r["mean_de2000"])))
     for (mode, n), pts in sorted(series.items()):
         pts.sort()
-        style = "-o" if mode == "Stratified" else "--s"
+        style = {"Scene": "-o", "Stratified": "-.^"}.get(mode, "--s")
         ax.plot([p[0] for p in pts], [p[1] for p in pts], style, label=f"{mode.lower()} {n}", markersize=4)
     ax.set_xscale("log")
     ax.set_yscale("log")

@@ -1,4 +1,4 @@
-//! Error per unit time of the two wavelength-sampling modes, for choosing the default
+//! Error per unit time of the three wavelength-sampling modes, for choosing the default
 //! packet size and mode (docs/spectral-sampling.md).
 //!
 //! Each scene is rendered at 160 × 120 by stratified and quadrature sampling with
@@ -50,7 +50,7 @@ fn main() {
             render(&scene, &s, &|| {})
         };
         let reference = run(WavelengthSampling::Stratified, 32, ref_spp, 999);
-        for mode in [WavelengthSampling::Stratified, WavelengthSampling::Quadrature] {
+        for mode in [WavelengthSampling::Scene, WavelengthSampling::Stratified, WavelengthSampling::Quadrature] {
             for n in [4u32, 8, 16, 32] {
                 for spp in [1u32, 4, 16] {
                     let mut times = Vec::new();
