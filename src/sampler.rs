@@ -56,7 +56,7 @@ pub fn jitter(seed: u64, pixel: u64, s: u32, spp: u32, u: f32) -> f32 {
     if spp <= 1 {
         return u;
     }
-    let key = mix(mix(seed ^ 0x7a11_e7) ^ pixel.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    let key = mix(mix(seed ^ 0x007a_11e7) ^ pixel.wrapping_mul(0x9e37_79b9_7f4a_7c15));
     let stratum = permute(s, spp, key);
     ((stratum as f64 + u as f64) / spp as f64).min(1.0 - f64::EPSILON) as f32
 }

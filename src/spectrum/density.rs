@@ -24,10 +24,10 @@
 //!   spends lanes where they are not needed and leaves the continuum between lines
 //!   coarsely sampled.
 //! - α is chosen per render, from {0, ¼, ½, ¾, 0.9}, as the one whose estimator has the
-//!   least expected error, computed exactly over every packet the render can draw: the
-//!   mean CIEDE2000 of each emitter, alone, on four test reflectances (white and the
-//!   three smooth sRGB basis spectra that every RGB reflectance is made of). α = 0 is
-//!   uniform sampling, which smooth lights such as illuminant A can pick.
+//!   least expected error over the packets the render draws (every 32nd of the 256):
+//!   the mean CIEDE2000 of each emitter, alone, on four test reflectances (white and
+//!   the three smooth sRGB basis spectra that every RGB reflectance is made of).
+//!   α = 0 is uniform sampling, which a smooth light may pick.
 //!
 //! p is linear between the 1 nm grid points the scene's spectra are tabulated on, and is
 //! inverted exactly there, so each sample's weight uses its true density.

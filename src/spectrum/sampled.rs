@@ -5,7 +5,6 @@
 //! their film weight is zero, so the arithmetic on them is harmless.
 
 use super::{DENSE_LEN, Emitters, LAMBDA_MAX, LAMBDA_MIN, SCENE_WEIGHTS, WavelengthDensity, cie_cmf, cie_y_integral};
-use rayon::prelude::*;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Sub};
 
 /// The largest packet: the fixed width of every [`SampledSpectrum`].
@@ -220,7 +219,7 @@ pub struct WavelengthSampler {
 pub const JITTER_LEVELS: usize = 256;
 
 /// Scene sampling scores each candidate density on every this-many-th jitter level.
-const CHOICE_STRIDE: usize = 16;
+const CHOICE_STRIDE: usize = 32;
 
 /// The CIE CMFs at any wavelength, linear between the 1 nm samples.
 pub fn cmf_at(lambda: f32) -> [f64; 3] {
@@ -245,27 +244,8 @@ impl WavelengthSampler {
             (WavelengthSampling::Stratified, _) => (uniform(), None),
             (WavelengthSampling::Scene, None) => (uniform(), Some(0.0)),
             (WavelengthSampling::Scene, Some(e)) => {
-                // The mixture weight whose packets have the least expected error,
-                // scored on every CHOICE_STRIDE-th jitter level, candidates in parallel
-                let score = |alpha: f64| {
-                    let levels = (CHOICE_STRIDE / 2..JITTER_LEVELS).step_by(CHOICE_STRIDE);
-                    let packets: Vec<Wavelengths> = match e.density(alpha) {
-                        Some(d) => levels.map(|q| importance_lattice(n, q, &d)).collect(),
-                        None => levels.map(|q| shifted_lattice(n, q)).collect(),
-                    };
-                    e.expected_error(&packets)
-                };
-                let errors: Vec<f64> = SCENE_WEIGHTS.par_iter().map(|a| score(*a)).collect();
-                // The first of the least, so ties go to the smaller weight
-                let best = (0..SCENE_WEIGHTS.len()).fold(0, |b, i| if errors[i] < errors[b] { i } else { b });
-                let alpha = SCENE_WEIGHTS[best];
-                match e.density(alpha) {
-                    Some(d) => {
-                        let packets = (0..JITTER_LEVELS).into_par_iter().map(|q| importance_lattice(n, q, &d));
-                        (packets.collect(), Some(alpha))
-                    }
-                    None => (uniform(), Some(0.0)),
-                }
+                let (packets, alpha) = scene_packets(n, e);
+                (packets, Some(alpha))
             }
         };
         for (i, p) in packets.iter_mut().enumerate() {
@@ -324,6 +304,30 @@ fn shifted_lattice(n: usize, q: usize) -> Wavelengths {
         .map(|i| (LAMBDA_MIN as f64 + (i as f64 + jitter) * width) as f32)
         .collect();
     Wavelengths::new(&lambdas, |_, l| cmf_at(l).map(|c| (c * norm) as f32))
+}
+
+/// Scene sampling's packets and the mixture weight α they use: the candidate whose
+/// packets have the least expected error, scored on every CHOICE_STRIDE-th jitter
+/// level (ties go to the smaller weight, α = 0 being uniform).
+fn scene_packets(n: usize, e: &Emitters) -> (Vec<Wavelengths>, f64) {
+    let packets = |alpha: f64, levels: &mut dyn Iterator<Item = usize>| -> Vec<Wavelengths> {
+        match e.density(alpha) {
+            Some(d) => levels.map(|q| importance_lattice(n, q, &d)).collect(),
+            None => levels.map(|q| shifted_lattice(n, q)).collect(),
+        }
+    };
+    let errors: Vec<f64> = SCENE_WEIGHTS
+        .iter()
+        .map(|&alpha| {
+            e.expected_error(&packets(
+                alpha,
+                &mut (CHOICE_STRIDE / 2..JITTER_LEVELS).step_by(CHOICE_STRIDE),
+            ))
+        })
+        .collect();
+    let best = (0..SCENE_WEIGHTS.len()).fold(0, |b, i| if errors[i] < errors[b] { i } else { b });
+    let alpha = SCENE_WEIGHTS[best];
+    (packets(alpha, &mut (0..JITTER_LEVELS)), alpha)
 }
 
 /// The scene-density packet for jitter level `q`: lane i at the wavelength where the

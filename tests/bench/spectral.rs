@@ -50,7 +50,11 @@ fn main() {
             render(&scene, &s, &|| {})
         };
         let reference = run(WavelengthSampling::Stratified, 32, ref_spp, 999);
-        for mode in [WavelengthSampling::Scene, WavelengthSampling::Stratified, WavelengthSampling::Quadrature] {
+        for mode in [
+            WavelengthSampling::Scene,
+            WavelengthSampling::Stratified,
+            WavelengthSampling::Quadrature,
+        ] {
             for n in [4u32, 8, 16, 32] {
                 for spp in [1u32, 4, 16] {
                     let mut times = Vec::new();
