@@ -35,6 +35,6 @@ cargo build --release --locked --quiet
 
 echo "== reference tests (colour-science $("$venv/bin/python" -c 'import importlib.metadata as m; print(m.version("colour-science"))'), OpenEXR)"
 SNELL_BIN=target/release/snell SNELL_REPORT=target/reference-report.txt \
-  "$venv/bin/python" -m pytest -q -p no:cacheprovider tests/reference
+  "$venv/bin/python" -m pytest -q -p no:cacheprovider -W ignore tests/reference
 echo "== reference report"
 cat target/reference-report.txt

@@ -174,7 +174,7 @@ def test_the_1nm_stage_matches_colour_science_under_every_illuminant():
             # colour-science's default method, ASTM E308, for the record
             de_e308.append(delta_e(p["xyz_1nm"], colour.sd_to_XYZ(patch.copy(), cmfs, ill) / 100))
         worst[light], worst_e308[light] = max(de), max(de_e308)
-    line = ", ".join(f"{k} {v:.4f}" for k, v in worst.items())
+    line = ", ".join(f"{k} {v:.1e}" for k, v in worst.items())
     report(f"1 nm stage against colour-science's data and default interpolation, max CIEDE2000 per light: {line}")
     report(f"  and against its ASTM E308 method: max {max(worst_e308.values()):.3f} ({max(worst_e308, key=worst_e308.get)})")
     assert max(worst.values()) <= 0.05, worst
