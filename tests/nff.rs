@@ -193,7 +193,7 @@ fn a_malformed_nff_leaves_no_output() {
 fn accel_of(p: Primitive) -> snell::accel::Accel {
     let mut g = Geometry::default();
     g.prims.push(p);
-    snell::accel::Accel::build(g, 10.0)
+    snell::accel::Accel::build(g)
 }
 
 #[test]

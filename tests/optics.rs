@@ -64,14 +64,14 @@ fn total_internal_reflection_starts_exactly_at_the_critical_angle() {
             }
         }
     }
-    // Exactly at the critical angle (sin²θt = 1 exactly) there is no transmitted ray:
-    // eta = 2 and sin θi = 1/2, where 1 − cos²θi is exact.
+    // Within f32's rounding of the critical angle the ray grazes out (cos θt = 0)
+    // rather than being trapped: eta = 2 and sin θi = 1/2. The band is under 0.001°.
     let cos_i = (0.75f32).sqrt();
-    let sin2 = 1.0 - cos_i * cos_i;
-    if 4.0 * sin2 >= 1.0 {
-        assert_eq!(cos_transmitted(cos_i, 2.0), None);
-    }
+    assert_eq!(cos_transmitted(cos_i, 2.0), Some(0.0));
     assert!(cos_transmitted(cos_i.next_up(), 2.0).is_some());
+    let past = |deg: f64| ((30.0f64 + deg).to_radians().cos()) as f32;
+    assert_eq!(cos_transmitted(past(1e-3), 2.0), None);
+    assert_eq!(cos_transmitted(past(1e-4), 2.0), Some(0.0));
 }
 
 #[test]

@@ -7,7 +7,7 @@ use snell::geometry::{Geometry, MeshData, Primitive, Ray, Sphere, SurfaceHit, Tr
 use snell::sampler::SampleRng;
 
 fn accel_of(prims: Vec<Primitive>) -> Accel {
-    Accel::build(Geometry { prims, normals: vec![] }, 0.0)
+    Accel::build(Geometry { prims, normals: vec![] })
 }
 
 fn sphere(center: Vec3A, radius: f32, tf: &Transform) -> Primitive {
@@ -17,7 +17,7 @@ fn sphere(center: Vec3A, radius: f32, tf: &Transform) -> Primitive {
 fn tri(p: [Vec3A; 3]) -> Accel {
     let mut g = Geometry::default();
     g.add_triangle(p, 0, None).unwrap();
-    Accel::build(g, 0.0)
+    Accel::build(g)
 }
 
 fn unit_dir(rng: &mut SampleRng) -> Vec3A {

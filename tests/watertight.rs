@@ -79,7 +79,7 @@ fn rays_at_vertices_and_edges_of_a_closed_mesh_never_leak() {
         .unwrap();
         let mut g = Geometry::default();
         g.add_mesh(&mesh, &tf, 0, false);
-        let accel = Accel::build(g, 0.0);
+        let accel = Accel::build(g);
         let world: Vec<Vec3A> = mesh.positions.iter().map(|p| tf.point(*p)).collect();
         let mut edges: Vec<(u32, u32)> = mesh
             .triangles

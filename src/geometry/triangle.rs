@@ -25,6 +25,7 @@ pub struct Triangle {
 #[derive(Clone, Copy, Debug)]
 pub struct WoopRay {
     o: Vec3A,
+    d: Vec3A,
     k: [usize; 3],
     s: [f32; 3],
 }
@@ -50,6 +51,7 @@ impl WoopRay {
         let sz = 1.0 / d[kz];
         WoopRay {
             o: ray.o,
+            d,
             k: [kx, ky, kz],
             s: [d[kx] * sz, d[ky] * sz, sz],
         }
@@ -94,22 +96,22 @@ impl Triangle {
             return None;
         }
         let det = u + v + w;
-        if det == 0.0 {
+        if det == 0.0 || !det.is_finite() {
             return None;
         }
-        // Scaled distance, compared against 0 and tmax with det's sign folded in.
+        // Scaled distance, compared against tmax with det's sign folded in. Its sign
+        // is not trusted yet: a near hit on a large triangle can round either way.
         let (saz, sbz, scz) = (sz * az, sz * bz, sz * cz);
         let t_scaled = u * saz + v * sbz + w * scz;
-        if det < 0.0 && (t_scaled >= 0.0 || t_scaled < tmax * det) {
-            return None;
-        }
-        if det > 0.0 && (t_scaled <= 0.0 || t_scaled > tmax * det) {
+        if (det < 0.0 && t_scaled < tmax * det) || (det > 0.0 && t_scaled > tmax * det) {
             return None;
         }
         let inv_det = 1.0 / det;
         let t = t_scaled * inv_det;
-        // Conservative check that t is positive beyond its rounding error
-        // (pbrt-v4 §6.8.7, the error analysis of this same test).
+        // The bound on t's rounding error (pbrt-v4 §6.8.7, the error analysis of this
+        // same test). It grows with the triangle's extent along the ray and with its
+        // distance, so a near hit on a big floor, or any hit on a far, small triangle,
+        // can fall inside it.
         let max_z = az.abs().max(bz.abs()).max(cz.abs()) * sz.abs();
         let max_x = ax.abs().max(bx.abs()).max(cx.abs());
         let max_y = ay.abs().max(by.abs()).max(cy.abs());
@@ -119,13 +121,47 @@ impl Triangle {
         let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
         let max_e = u.abs().max(v.abs()).max(w.abs());
         let delta_t = 3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs();
-        if t <= delta_t {
+        let b = [u * inv_det, v * inv_det, w * inv_det];
+        if t > delta_t && t.is_finite() {
+            return Some(TriangleHit { t, b });
+        }
+        if t < -delta_t {
             return None;
         }
-        Some(TriangleHit {
-            t,
-            b: [u * inv_det, v * inv_det, w * inv_det],
-        })
+        // Undecided in f32 (or overflowed): the distance to the triangle's plane in f64,
+        // where the same inputs carry 29 more bits. The edge tests above still decide
+        // whether the ray is inside, so neighbours stay watertight.
+        let t = self.plane_distance_f64(r)?;
+        (t <= tmax as f64).then_some(TriangleHit { t: t as f32, b })
+    }
+
+    /// The distance along the ray to the triangle's plane, computed in f64, if it is
+    /// positive beyond its rounding error.
+    #[cold]
+    fn plane_distance_f64(&self, r: &WoopRay) -> Option<f64> {
+        let v = |a: Vec3A| [a.x as f64, a.y as f64, a.z as f64];
+        let [p0, p1, p2] = self.p.map(v);
+        let (o, d) = (v(r.o), v(r.d));
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let (e1, e2, a) = (sub(p1, p0), sub(p2, p0), sub(p0, o));
+        let n = [
+            e1[1] * e2[2] - e1[2] * e2[1],
+            e1[2] * e2[0] - e1[0] * e2[2],
+            e1[0] * e2[1] - e1[1] * e2[0],
+        ];
+        let dot = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+        let abs_dot =
+            |x: [f64; 3], y: [f64; 3]| x[0].abs() * y[0].abs() + x[1].abs() * y[1].abs() + x[2].abs() * y[2].abs();
+        let (num, den) = (dot(a, n), dot(d, n));
+        if den == 0.0 || !den.is_finite() || !num.is_finite() {
+            return None;
+        }
+        let t = num / den;
+        // Each of n's terms is a difference of products of exact differences; the dot
+        // products add a few roundings more: 16 units of f64 rounding covers them.
+        let g = 16.0 * f64::EPSILON;
+        let err = g * (abs_dot(a, n) + t.abs() * abs_dot(d, n)) / den.abs();
+        (t > err).then_some(t)
     }
 
     /// The surface at a crossing found by [`Triangle::intersect`].

@@ -5,7 +5,7 @@
 use super::{DISPERSION, Integrator, Local, MaterialTables};
 use crate::geometry::{Ray, SurfaceHit, spawn_origin};
 use crate::media::Media;
-use crate::optics::{fresnel_dielectric, refract};
+use crate::optics::{fresnel_dielectric, refract_shaded};
 use crate::scene::ShadingMode;
 use crate::settings::Dispersion;
 use crate::spectrum::{MAX_WAVELENGTHS, SampledSpectrum, Wavelengths};
@@ -115,7 +115,7 @@ impl Integrator<'_> {
         if !DISPERSION || !interface.dispersive || beta_t.nonzero_lanes() == 1 {
             // The packet stays whole: one direction serves every wavelength.
             let lane = beta_t.0.iter().position(|v| *v != 0.0).unwrap_or(0);
-            return match refract(at.d, at.ns, interface.eta.0[lane]) {
+            return match refract_shaded(at.d, at.ns, at.ng, interface.eta.0[lane]) {
                 Some(dir) => *k_t * self.refracted_ray(at, interface, dir, depth, &beta_t, wl, counts),
                 None => SampledSpectrum::ZERO, // total internal reflection
             };
@@ -143,7 +143,7 @@ impl Integrator<'_> {
         let mut dirs = [None; MAX_WAVELENGTHS];
         for (i, d) in dirs.iter_mut().enumerate().take(wl.n) {
             if beta_t.0[i] != 0.0 {
-                *d = refract(at.d, at.ns, interface.eta.0[i]);
+                *d = refract_shaded(at.d, at.ns, at.ng, interface.eta.0[i]);
             }
         }
         let mut out = SampledSpectrum::ZERO;

@@ -116,7 +116,7 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
 
     let ambient = Spectrum::sum(lights.iter().map(|l| &l.ambient));
     let setup_start = std::time::Instant::now();
-    let accel = Accel::build(geometry, position.abs().max_element());
+    let accel = Accel::build(geometry);
     let setup = setup_start.elapsed();
     let name = path
         .file_name()

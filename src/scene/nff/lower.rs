@@ -90,7 +90,7 @@ pub(super) fn lower(nff: Nff, path: &Path) -> Result<Scene, SceneError> {
     }
 
     let setup_start = Instant::now();
-    let accel = Accel::build(geometry, nff.camera.position.abs().max_element());
+    let accel = Accel::build(geometry);
     let setup = setup_start.elapsed();
     let name = path
         .file_name()

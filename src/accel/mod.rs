@@ -1,14 +1,16 @@
 //! The acceleration structure: an obvhs compressed wide BVH (CWBVH, Ylitie et al.
 //! 2017) over every primitive, spheres and triangles alike.
 //!
-//! obvhs decides which leaves a ray reaches (its `traverse!` loop, which snell runs
-//! itself so that it can count node visits and primitive tests); snell's own code intersects the
-//! primitives in them (the watertight triangle test, the analytic sphere). obvhs's
-//! node test is a plain slab test on quantised boxes, so each primitive's box is padded
-//! by a margin proportional to the scene's size before the build: a ray that grazes a
-//! primitive's box can not be rounded out of it.
+//! obvhs builds the tree and runs its `traverse!` loop, which snell drives itself so
+//! that it can count node visits and primitive tests. The node test is snell's own
+//! ([`node`]): it counts boxes from t = 0 and widens every slab by its rounding error,
+//! so no ray is rounded out of a box and no fixed epsilon hides a small scene. Each
+//! primitive's box is padded only by the rounding of its own bounds, a few ulps of its
+//! own coordinates, so a far object does not swell the boxes of near ones. snell's
+//! code intersects the primitives in the leaves (the watertight triangle test, the
+//! analytic sphere and cone).
 
-use crate::geometry::{Cross, Geometry, Primitive, Ray, SurfaceHit, TriangleHit, WoopRay};
+use crate::geometry::{Cross, Geometry, Primitive, Ray, SurfaceHit, TriangleHit, WoopRay, gamma};
 use crate::stats::RayCounts;
 use glam::{UVec2, Vec3A};
 use obvhs::aabb::Aabb;
@@ -17,8 +19,13 @@ use obvhs::cwbvh::builder::build_cwbvh;
 use obvhs::{Boundable, BvhBuildParams};
 use std::time::Duration;
 
-/// Relative padding of primitive boxes, as a fraction of the scene's largest coordinate.
-const BOX_PADDING: f32 = 1e-5;
+mod node;
+
+use node::NodeRay;
+
+/// Padding of each primitive's box, relative to its own coordinates: bounds such as a
+/// sphere's centre ± radius are rounded, and this covers that rounding many times.
+const BOX_PADDING: f32 = gamma(16);
 
 struct PaddedBox(Aabb);
 
@@ -44,9 +51,8 @@ pub enum Crossing {
 }
 
 impl Accel {
-    /// Build the BVH over `geometry`; `extra_extent` widens the padding scale (the
-    /// camera may sit far outside the geometry).
-    pub fn build(geometry: Geometry, extra_extent: f32) -> Accel {
+    /// Build the BVH over `geometry`.
+    pub fn build(geometry: Geometry) -> Accel {
         let Geometry { prims, normals } = geometry;
         if prims.is_empty() {
             return Accel {
@@ -55,15 +61,13 @@ impl Accel {
                 normals,
             };
         }
-        let bounds: Vec<(Vec3A, Vec3A)> = prims.iter().map(|p| p.bounds()).collect();
-        let scale = bounds
+        let boxes: Vec<PaddedBox> = prims
             .iter()
-            .map(|(lo, hi)| lo.abs().max(hi.abs()).max_element())
-            .fold(extra_extent.abs(), f32::max);
-        let pad = Vec3A::splat(scale * BOX_PADDING + f32::MIN_POSITIVE);
-        let boxes: Vec<PaddedBox> = bounds
-            .iter()
-            .map(|(lo, hi)| PaddedBox(Aabb::new(*lo - pad, *hi + pad)))
+            .map(|p| {
+                let (lo, hi) = p.bounds();
+                let pad = lo.abs().max(hi.abs()) * BOX_PADDING + Vec3A::splat(f32::MIN_POSITIVE);
+                PaddedBox(Aabb::new(lo - pad, hi + pad))
+            })
             .collect();
         let params = if prims.len() > 100_000 {
             BvhBuildParams::fast_build()
@@ -98,8 +102,9 @@ impl Accel {
         let bvh = self.bvh.as_ref()?;
         let woop = WoopRay::new(ray);
         let mut best: Option<(usize, f32, [f32; 3])> = None;
-        let mut bray = bvh_ray(ray, tmax);
-        let mut state = bvh.new_traversal(bray.direction);
+        let nray = NodeRay::new(ray.o, ray.d);
+        let mut tmax = tmax;
+        let mut state = bvh.new_traversal(octant_direction(ray));
         let (mut nodes, mut tests) = (0u64, 0u64);
         let mut node;
         obvhs::traverse!(
@@ -108,19 +113,19 @@ impl Accel {
             state,
             {
                 nodes += 1;
-                node.intersect_ray(&bray, state.oct_inv4)
+                node::intersect(node, &nray, tmax, state.oct_inv4)
             },
             {
                 let id = state.primitive_id as usize;
                 tests += 1;
                 let found = match &self.prims[id] {
-                    Primitive::Triangle(tri) => tri.intersect(&woop, bray.tmax).map(|h| (h.t, h.b)),
-                    Primitive::Sphere(s) => s.intersect(ray, bray.tmax).map(|t| (t, [0.0; 3])),
-                    Primitive::Cone(c) => c.intersect(ray, bray.tmax).map(|t| (t, [0.0; 3])),
+                    Primitive::Triangle(tri) => tri.intersect(&woop, tmax).map(|h| (h.t, h.b)),
+                    Primitive::Sphere(s) => s.intersect(ray, tmax).map(|t| (t, [0.0; 3])),
+                    Primitive::Cone(c) => c.intersect(ray, tmax).map(|t| (t, [0.0; 3])),
                 };
                 if let Some((t, b)) = found {
                     best = Some((id, t, b));
-                    bray.tmax = t;
+                    tmax = t;
                 }
             }
         );
@@ -149,8 +154,8 @@ impl Accel {
             return true;
         };
         let woop = WoopRay::new(ray);
-        let bray = bvh_ray(ray, tmax);
-        let mut state = bvh.new_traversal(bray.direction);
+        let nray = NodeRay::new(ray.o, ray.d);
+        let mut state = bvh.new_traversal(octant_direction(ray));
         let (mut nodes, mut tests) = (0u64, 0u64);
         let mut reached = true;
         let mut node;
@@ -161,7 +166,7 @@ impl Accel {
                 state,
                 {
                     nodes += 1;
-                    node.intersect_ray(&bray, state.oct_inv4)
+                    node::intersect(node, &nray, tmax, state.oct_inv4)
                 },
                 {
                     let prim = &self.prims[state.primitive_id as usize];
@@ -192,10 +197,9 @@ impl Accel {
     }
 }
 
-/// The ray as obvhs wants it. A direction component of −0.0 becomes +0.0: obvhs picks
-/// the traversal octant from the comparison `d < 0` but inverts −0.0 to −∞, and the
-/// mismatch makes axis-aligned rays miss everything.
+/// The direction obvhs picks the traversal octant from, with −0.0 made +0.0 so that
+/// the octant agrees with [`NodeRay`], which treats −0.0 as positive too.
 #[inline]
-fn bvh_ray(ray: &Ray, tmax: f32) -> obvhs::ray::Ray {
-    obvhs::ray::Ray::new(ray.o, ray.d + Vec3A::ZERO, 0.0, tmax)
+fn octant_direction(ray: &Ray) -> Vec3A {
+    ray.d + Vec3A::ZERO
 }
