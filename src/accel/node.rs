@@ -52,45 +52,41 @@ impl NodeRay {
 /// `traverse!` expects.
 #[inline(always)]
 pub fn intersect(node: &CwBvhNode, ray: &NodeRay, tmax: f32, oct_inv4: u32) -> u32 {
-    let extent = node.compute_extent();
-    let a = extent * ray.inv_d;
+    // Per axis, t = q·a + b at grid plane q; its rounding error is at most
+    // q·|a|γ + (|a| + |b|)γ, and q ≥ 0, so the widened near and far distances are
+    // again affine in q: q·(a ∓ |a|γ) + (b ∓ (|a| + |b|)γ).
+    let a = node.compute_extent() * ray.inv_d;
     let b = (Vec3A::from(node.p) - ray.origin) * ray.inv_d;
-    // Rounding error per unit of q, and the part that does not depend on q
     let g = gamma(8);
-    let ea = a.abs() * g;
-    let eb = (a.abs() + b.abs()) * g;
+    let (ea, eb) = (a.abs() * g, (a.abs() + b.abs()) * g);
+    let (a_near, b_near, a_far, b_far) = (a - ea, b - eb, a + ea, b + eb);
+    // The near and far planes of each axis, by the ray's direction
+    let planes = [
+        (&node.child_min_x, &node.child_max_x),
+        (&node.child_min_y, &node.child_max_y),
+        (&node.child_min_z, &node.child_max_z),
+    ];
+    let pick = |axis: usize| {
+        let (lo, hi) = planes[axis];
+        if ray.negative[axis] { (hi, lo) } else { (lo, hi) }
+    };
+    let (nx, fx) = pick(0);
+    let (ny, fy) = pick(1);
+    let (nz, fz) = pick(2);
+    let quad = |v: &[u8; 8], i: usize| {
+        Vec4::new(v[4 * i] as f32, v[4 * i + 1] as f32, v[4 * i + 2] as f32, v[4 * i + 3] as f32)
+    };
     let (child_bits8, bit_index8) = node.get_child_and_index_bits(oct_inv4);
     let mut hit_mask = 0u32;
-    let quad = |v: &[u8; 8], i: usize| {
-        Vec4::new(
-            v[4 * i] as f32,
-            v[4 * i + 1] as f32,
-            v[4 * i + 2] as f32,
-            v[4 * i + 3] as f32,
-        )
-    };
     for i in 0..2 {
-        let mut near = Vec4::ZERO;
-        let mut far = Vec4::splat(tmax);
-        for (axis, (lo, hi)) in [
-            (&node.child_min_x, &node.child_max_x),
-            (&node.child_min_y, &node.child_max_y),
-            (&node.child_min_z, &node.child_max_z),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            let (q_near, q_far) = if ray.negative[axis] {
-                (quad(hi, i), quad(lo, i))
-            } else {
-                (quad(lo, i), quad(hi, i))
-            };
-            let (a, b, ea, eb) = (a[axis], b[axis], ea[axis], eb[axis]);
-            let t_near = q_near * a + Vec4::splat(b) - (q_near * ea + Vec4::splat(eb));
-            let t_far = q_far * a + Vec4::splat(b) + (q_far * ea + Vec4::splat(eb));
-            near = near.max(t_near);
-            far = far.min(t_far);
-        }
+        let near_x = quad(nx, i) * a_near.x + Vec4::splat(b_near.x);
+        let far_x = quad(fx, i) * a_far.x + Vec4::splat(b_far.x);
+        let near_y = quad(ny, i) * a_near.y + Vec4::splat(b_near.y);
+        let far_y = quad(fy, i) * a_far.y + Vec4::splat(b_far.y);
+        let near_z = quad(nz, i) * a_near.z + Vec4::splat(b_near.z);
+        let far_z = quad(fz, i) * a_far.z + Vec4::splat(b_far.z);
+        let near = near_x.max(near_y).max(near_z).max(Vec4::ZERO);
+        let far = far_x.min(far_y).min(far_z).min(Vec4::splat(tmax));
         let mask = near.cmple(far).bitmask();
         for j in 0..4 {
             if mask & (1 << j) != 0 {

@@ -5,7 +5,7 @@
 use super::{DISPERSION, Integrator, Local, MaterialTables};
 use crate::geometry::{Ray, SurfaceHit, spawn_origin};
 use crate::media::Media;
-use crate::optics::{fresnel_dielectric, refract_shaded};
+use crate::optics::{cos_transmitted, fresnel_dielectric, refract_shaded};
 use crate::scene::ShadingMode;
 use crate::settings::Dispersion;
 use crate::spectrum::{MAX_WAVELENGTHS, SampledSpectrum, Wavelengths};
@@ -189,11 +189,21 @@ impl Integrator<'_> {
                 // equals the angle to third order). Directions move monotonically with
                 // the index, so this is the fewest groups whose spread is within it.
                 let dir = |k: usize| dirs[live[k]].unwrap_or_default();
+                // A wavelength may ride on another's direction only if it could
+                // refract back out along it: otherwise, near its critical angle, the
+                // borrowed direction would totally reflect it at every later surface
+                // (inside a ball, for ever) where splitting lets it out.
+                let escapes = |k: usize, d: Vec3A| {
+                    cos_transmitted(-d.dot(at.ns).abs(), 1.0 / interface.eta.0[live[k]]).is_some()
+                };
                 let (mut start, mut groups) = (0, 0);
                 while start < m {
                     let mut end = start + 1;
                     while end < m && (dir(end) - dir(start)).length() <= self.tolerance {
                         end += 1;
+                    }
+                    while end - start > 1 && !(start..end).all(|k| escapes(k, dir((start + end - 1) / 2))) {
+                        end -= 1;
                     }
                     let group = &live[start..end];
                     let mut beta = SampledSpectrum::ZERO;
