@@ -10,4 +10,5 @@ mod optics; // Snell's law per wavelength, total internal reflection, Fresnel
 mod recursion; // cutoff ray counts, analytic radiance, invisible objects, transmissive shadows
 mod shapes; // intersections per shape and seeded re-intersection from spawned rays
 mod spectra; // CMF normalisation, RGB upsampling, illuminants, blackbodies, glass catalogue
+mod stability; // the named hard-case suite of docs/stability.md: scales, grazing angles, far objects, critical angles, validation
 mod watertight; // 100,000 rays at the vertices and edges of a closed mesh never leak

@@ -74,7 +74,12 @@ pub fn intersect(node: &CwBvhNode, ray: &NodeRay, tmax: f32, oct_inv4: u32) -> u
     let (ny, fy) = pick(1);
     let (nz, fz) = pick(2);
     let quad = |v: &[u8; 8], i: usize| {
-        Vec4::new(v[4 * i] as f32, v[4 * i + 1] as f32, v[4 * i + 2] as f32, v[4 * i + 3] as f32)
+        Vec4::new(
+            v[4 * i] as f32,
+            v[4 * i + 1] as f32,
+            v[4 * i + 2] as f32,
+            v[4 * i + 3] as f32,
+        )
     };
     let (child_bits8, bit_index8) = node.get_child_and_index_bits(oct_inv4);
     let mut hit_mask = 0u32;

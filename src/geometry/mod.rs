@@ -81,6 +81,26 @@ impl Primitive {
         }
     }
 
+    /// The primitive's name, its smallest feature (a sphere's or cone's smallest
+    /// extent, a triangle's shortest edge) and the largest coordinate it has, all in
+    /// world space: what decides whether f32 can represent it where it is.
+    pub fn detail(&self) -> (&'static str, f32, f32) {
+        let (lo, hi) = self.bounds();
+        let far = lo.abs().max(hi.abs()).max_element();
+        match self {
+            Primitive::Sphere(_) => ("sphere", (hi - lo).min_element() * 0.5, far),
+            Primitive::Cone(_) => ("cone", (hi - lo).min_element() * 0.5, far),
+            Primitive::Triangle(t) => {
+                let [a, b, c] = t.p;
+                (
+                    "triangle",
+                    (b - a).length().min((c - b).length()).min((a - c).length()),
+                    far,
+                )
+            }
+        }
+    }
+
     pub fn bounds(&self) -> (Vec3A, Vec3A) {
         match self {
             Primitive::Sphere(s) => s.bounds(),
@@ -104,6 +124,31 @@ pub struct Geometry {
 pub const fn gamma(n: i32) -> f32 {
     let e = f32::EPSILON * 0.5 * n as f32;
     e / (1.0 - e)
+}
+
+/// `v` at unit length, or None when it is zero or not finite. It is scaled by its
+/// largest component first, so that neither a tiny vector (whose squared length
+/// underflows) nor a huge one (whose squared length overflows) is lost.
+#[inline]
+pub fn unit(v: Vec3A) -> Option<Vec3A> {
+    let m = v.abs().max_element();
+    if !(m > 0.0 && m.is_finite()) {
+        return None;
+    }
+    (v / m).try_normalize()
+}
+
+/// The unit normal of the triangle `p` by its winding, at any scale (see [`unit`]):
+/// the edges are scaled before the cross product, which would otherwise overflow for
+/// edges over about 4e9 and underflow below about 1e-19.
+#[inline]
+pub fn triangle_normal(p: [Vec3A; 3]) -> Option<Vec3A> {
+    let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
+    let s = e1.abs().max_element().max(e2.abs().max_element());
+    if !(s > 0.0 && s.is_finite()) {
+        return None;
+    }
+    unit((e1 / s).cross(e2 / s))
 }
 
 /// The origin of a ray leaving a surface toward `w`: `p` pushed along the geometric
@@ -130,13 +175,62 @@ pub fn spawn_origin(p: Vec3A, p_error: Vec3A, ng: Vec3A, w: Vec3A) -> Vec3A {
     Vec3A::new(bump(po.x, offset.x), bump(po.y, offset.y), bump(po.z, offset.z))
 }
 
+/// The largest coordinate a scene may have. Beyond it the BVH builder's surface-area
+/// costs (areas times primitive counts) overflow f32, and obvhs 0.4 then indexes out
+/// of bounds: at 1e20 a single quad panics it. A grid of 10,000 quads reaching 1e18
+/// still builds (tests/stability.rs, `extent_limit`).
+pub const MAX_COORDINATE: f32 = 1e18;
+
+/// Below this many f32 steps across, a primitive's shape is lost to rounding: a
+/// sphere 16 steps across renders as a faceted blob, and one step across vanishes.
+pub const MIN_STEPS: f32 = 64.0;
+
 impl Geometry {
+    /// A warning when some primitives are too small for f32 where they are: fewer than
+    /// [`MIN_STEPS`] representable steps across their smallest feature. It names the
+    /// worst one with its figures, and what to do.
+    pub fn precision_warning(&self) -> Option<String> {
+        let mut count = 0;
+        let mut worst: Option<(f32, &'static str, f32, f32)> = None;
+        for p in &self.prims {
+            let (kind, detail, far) = p.detail();
+            let step = far * f32::EPSILON;
+            let steps = detail / step;
+            if step > 0.0 && steps < MIN_STEPS {
+                count += 1;
+                if worst.is_none_or(|w| steps < w.0) {
+                    worst = Some((steps, kind, detail, far));
+                }
+            }
+        }
+        let (steps, kind, detail, far) = worst?;
+        Some(format!(
+            "{count} of {} primitives are too small for f32 where they are (under {MIN_STEPS} representable steps across): \
+             the worst, a {kind} whose smallest feature is {detail:.3e}, at {far:.3e} from the origin, spans {steps:.2} steps of {:.3e}; \
+             they may render faceted or not at all. Move the scene toward the origin or scale it up.",
+            self.prims.len(),
+            far * f32::EPSILON
+        ))
+    }
+
+    /// An error when some primitive reaches beyond ±[`MAX_COORDINATE`].
+    pub fn check_extent(&self) -> Result<(), String> {
+        let far = self.prims.iter().map(|p| p.detail().2).fold(0.0f32, f32::max);
+        if far > MAX_COORDINATE {
+            return Err(format!(
+                "the scene reaches {far:.3e} from the origin; snell supports coordinates up to ±{MAX_COORDINATE:.0e} \
+                 (the BVH's costs overflow beyond): scale the scene down"
+            ));
+        }
+        Ok(())
+    }
+
     /// Add one triangle; degenerate or non-finite ones are refused.
     pub fn add_triangle(&mut self, p: [Vec3A; 3], material: u32, normals: Option<[Vec3A; 3]>) -> Result<(), String> {
         if p.iter().any(|v| !v.is_finite()) {
             return Err("a vertex is not finite after the transform".into());
         }
-        if (p[1] - p[0]).cross(p[2] - p[0]).length_squared() == 0.0 {
+        if triangle_normal(p).is_none() {
             return Err("the triangle is degenerate (its vertices are collinear)".into());
         }
         let normals = normals.map(|n| {

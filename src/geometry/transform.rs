@@ -22,10 +22,16 @@ impl Transform {
         object_from_world: Affine3A::IDENTITY,
     };
 
-    /// None when the matrix is singular or not finite.
+    /// None when the matrix is singular or not finite. Singular is judged relative to
+    /// the matrix's own size, |det| against the product of its column lengths (1 for a
+    /// rotation, s³ for a uniform scale s), so `scale = 5e-5` is as regular as
+    /// `scale = 1`; only columns within 1e-6 of coplanar are refused.
     pub fn new(world_from_object: Affine3A) -> Option<Transform> {
-        let det = world_from_object.matrix3.determinant();
-        if !det.is_finite() || det.abs() < 1e-12 || !world_from_object.is_finite() {
+        let m = world_from_object.matrix3;
+        let cols = [m.x_axis, m.y_axis, m.z_axis].map(|c| glam::DVec3::new(c.x as f64, c.y as f64, c.z as f64));
+        let det = glam::DMat3::from_cols(cols[0], cols[1], cols[2]).determinant();
+        let size = cols.iter().map(|c| c.length()).product::<f64>();
+        if !det.is_finite() || !(det.abs() > 1e-6 * size) || !world_from_object.is_finite() {
             return None;
         }
         Some(Transform {

@@ -10,7 +10,7 @@
 //! order, so a ray through the edge can not slip between them. Edge functions that
 //! come out exactly zero are recomputed in f64, as the paper prescribes.
 
-use super::{Ray, SurfaceHit, gamma};
+use super::{Ray, SurfaceHit, gamma, triangle_normal};
 use glam::Vec3A;
 
 #[derive(Clone, Debug)]
@@ -103,7 +103,9 @@ impl Triangle {
         // is not trusted yet: a near hit on a large triangle can round either way.
         let (saz, sbz, scz) = (sz * az, sz * bz, sz * cz);
         let t_scaled = u * saz + v * sbz + w * scz;
-        if (det < 0.0 && t_scaled < tmax * det) || (det > 0.0 && t_scaled > tmax * det) {
+        // (t_scaled overflows for a near hit on a triangle over about 1e13 across: then
+        // only the f64 distance below can tell.)
+        if t_scaled.is_finite() && ((det < 0.0 && t_scaled < tmax * det) || (det > 0.0 && t_scaled > tmax * det)) {
             return None;
         }
         let inv_det = 1.0 / det;
@@ -122,10 +124,12 @@ impl Triangle {
         let max_e = u.abs().max(v.abs()).max(w.abs());
         let delta_t = 3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs();
         let b = [u * inv_det, v * inv_det, w * inv_det];
-        if t > delta_t && t.is_finite() {
+        // (Below about 1e-30 the products above are near f32's subnormal range and
+        // lose their digits, as for a triangle 1e-15 across: f64 decides those too.)
+        if t > delta_t && t.is_finite() && t_scaled.abs() > 1e-30 {
             return Some(TriangleHit { t, b });
         }
-        if t < -delta_t {
+        if t < -delta_t && t_scaled.abs() > 1e-30 {
             return None;
         }
         // Undecided in f32 (or overflowed): the distance to the triangle's plane in f64,
@@ -170,7 +174,8 @@ impl Triangle {
         let [p0, p1, p2] = self.p;
         let p = p0 * b0 + p1 * b1 + p2 * b2;
         let p_error = ((p0 * b0).abs() + (p1 * b1).abs() + (p2 * b2).abs()) * gamma(7);
-        let mut ng = (p1 - p0).cross(p2 - p0).normalize();
+        // Degenerate triangles are refused when they are added, so this is Some.
+        let mut ng = triangle_normal(self.p).unwrap_or(Vec3A::Z);
         let ns = match self.normals {
             None => ng,
             Some(i) => {
@@ -196,8 +201,7 @@ impl Triangle {
     /// True when `d` goes against the triangle's outward side: its winding normal, or
     /// for a smooth triangle the side its vertex normals point to.
     pub fn faces(&self, d: Vec3A, normals: &[[Vec3A; 3]]) -> bool {
-        let [p0, p1, p2] = self.p;
-        let mut ng = (p1 - p0).cross(p2 - p0);
+        let mut ng = triangle_normal(self.p).unwrap_or(Vec3A::Z);
         if let Some(i) = self.normals {
             let [n0, n1, n2] = normals[i as usize];
             if (n0 + n1 + n2).dot(ng) < 0.0 {

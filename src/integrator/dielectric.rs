@@ -84,11 +84,18 @@ impl Integrator<'_> {
             }
             (ShadingMode::Physical, None) => (mt.specular.get(wl), k_t),
             (ShadingMode::Physical, Some(i)) => {
+                // Fresnel's F, or 1 where no refracted ray can leave: the shading
+                // normal may allow one that the geometric side does not
+                // (optics::refract_shaded), and that light must be reflected, not lost.
                 let cos_i = -at.d.dot(at.ns);
+                let fresnel = |eta: f32| match refract_shaded(at.d, at.ns, at.ng, eta) {
+                    Some(_) => fresnel_dielectric(cos_i, eta),
+                    None => 1.0,
+                };
                 let f = if DISPERSION && i.dispersive {
-                    SampledSpectrum::from_fn(|k| fresnel_dielectric(cos_i, i.eta.0[k]))
+                    SampledSpectrum::from_fn(|k| fresnel(i.eta.0[k]))
                 } else {
-                    SampledSpectrum::splat(fresnel_dielectric(cos_i, i.eta.0[0]))
+                    SampledSpectrum::splat(fresnel(i.eta.0[0]))
                 };
                 (f, (SampledSpectrum::splat(1.0) - f) * k_t)
             }
@@ -193,9 +200,8 @@ impl Integrator<'_> {
                 // refract back out along it: otherwise, near its critical angle, the
                 // borrowed direction would totally reflect it at every later surface
                 // (inside a ball, for ever) where splitting lets it out.
-                let escapes = |k: usize, d: Vec3A| {
-                    cos_transmitted(-d.dot(at.ns).abs(), 1.0 / interface.eta.0[live[k]]).is_some()
-                };
+                let escapes =
+                    |k: usize, d: Vec3A| cos_transmitted(-d.dot(at.ns).abs(), 1.0 / interface.eta.0[live[k]]).is_some();
                 let (mut start, mut groups) = (0, 0);
                 while start < m {
                     let mut end = start + 1;

@@ -116,6 +116,11 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
 
     let ambient = Spectrum::sum(lights.iter().map(|l| &l.ambient));
     let setup_start = std::time::Instant::now();
+    geometry.check_extent().map_err(|message| SceneError::Scene {
+        path: path.to_owned(),
+        message,
+    })?;
+    let warnings: Vec<String> = geometry.precision_warning().into_iter().collect();
     let accel = Accel::build(geometry);
     let setup = setup_start.elapsed();
     let name = path
@@ -136,7 +141,7 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
             setup,
             ..Default::default()
         },
-        warnings: Vec::new(),
+        warnings,
     })
 }
 
@@ -406,9 +411,16 @@ fn shape(
         }
         ShapeKind::Quad => {
             let v = vertices(4)?;
-            let n0 = (v[1] - v[0]).cross(v[2] - v[0]);
-            let n1 = (v[2] - v[0]).cross(v[3] - v[0]);
-            if n0.dot(n1) <= 0.0 || (v[3] - v[0]).dot(n0.normalize_or_zero()).abs() > 1e-4 * (v[2] - v[0]).length() {
+            // Judged on the quad scaled to unit size, so that the test means the same
+            // at 1e-20 as at 1e20.
+            let size = v.iter().map(|p| (*p - v[0]).abs().max_element()).fold(0.0, f32::max);
+            let w: Vec<Vec3A> = v.iter().map(|p| (*p - v[0]) / size).collect();
+            let n0 = w[1].cross(w[2]);
+            let n1 = w[2].cross(w[3]);
+            if !(size > 0.0 && size.is_finite())
+                || n0.dot(n1) <= 0.0
+                || w[3].dot(n0.normalize_or_zero()).abs() > 1e-4 * w[2].length()
+            {
                 return Err(ctx.invalid(
                     span,
                     "a quad's 4 vertices must be planar, convex and in order around it",

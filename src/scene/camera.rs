@@ -29,8 +29,8 @@ pub struct Camera {
 impl Camera {
     /// None when `look_at` equals `position` or `up` is parallel to the view direction.
     pub fn new(position: Vec3A, look_at: Vec3A, up: Vec3A, fov_deg: f32, width: u32, height: u32) -> Option<Camera> {
-        let forward = (look_at - position).try_normalize()?;
-        let right = forward.cross(up).try_normalize()?;
+        let forward = crate::geometry::unit(look_at - position)?;
+        let right = forward.cross(crate::geometry::unit(up)?).try_normalize()?;
         let up = right.cross(forward);
         let tan_half = (fov_deg.to_radians() * 0.5).tan();
         (tan_half.is_finite() && tan_half > 0.0).then_some(Camera {

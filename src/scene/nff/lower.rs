@@ -89,13 +89,18 @@ pub(super) fn lower(nff: Nff, path: &Path) -> Result<Scene, SceneError> {
         }
     }
 
+    geometry.check_extent().map_err(|message| SceneError::Scene {
+        path: path.to_owned(),
+        message,
+    })?;
+    let precision = geometry.precision_warning();
     let setup_start = Instant::now();
     let accel = Accel::build(geometry);
     let setup = setup_start.elapsed();
     let name = path
         .file_name()
         .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
-    let mut warnings = Vec::new();
+    let mut warnings: Vec<String> = precision.into_iter().collect();
     if skipped > 0 {
         warnings.push(format!(
             "{}: skipped {skipped} polygons or triangles with no area",
