@@ -394,9 +394,11 @@ const CASES: &[Case] = &[
         "32² grid of cells 1e-6 of their distance 5e3, a ray per cell",
         || far_grid(5e3, 5e-3),
     ),
-    ("far_grid_1e4", "the same at 1e4 (a 512² grid's coverage was 0.017)", || {
-        far_grid(1e4, 1e-2)
-    }),
+    (
+        "far_grid_1e4",
+        "the same at 1e4 (a 512² grid's coverage was 0.017)",
+        || far_grid(1e4, 1e-2),
+    ),
     ("far_grid_1e6", "the same at 1e6", || far_grid(1e6, 1.0)),
     (
         "sphere_1e-6",
@@ -485,7 +487,7 @@ const CASES: &[Case] = &[
     ),
     (
         "far_object_costs_nothing",
-        "knot.toml with a unit sphere at z = −1e6: primitive tests per ray, against without",
+        "knot.toml with a unit sphere at z = −1e6: primitive tests and node visits per ray, against without (tests per ray went from 3.7 to 16,629)",
         || {
             let text = std::fs::read_to_string(data_dir().join("scenes/knot.toml")).unwrap();
             let far = format!(
@@ -501,7 +503,7 @@ const CASES: &[Case] = &[
                         ..Default::default()
                     },
                 );
-                r.counts.prim_tests as f64 / r.counts.total() as f64
+                (r.counts.prim_tests + r.counts.node_visits) as f64 / r.counts.total() as f64
             };
             within(per_ray(&far) / per_ray(&text) - 1.0, 0.2, "relative increase")
         },

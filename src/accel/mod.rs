@@ -35,12 +35,27 @@ impl Boundable for PaddedBox {
     }
 }
 
-/// The BVH and the primitives, stored in the BVH's leaf order.
+/// The BVHs and the primitives, stored in their leaf order: one BVH, or two when a
+/// few primitives lie far outside the rest ([`OUTLIER_DISTANCE`]).
 pub struct Accel {
-    bvh: Option<CwBvh>,
+    parts: Vec<Part>,
     prims: Vec<Primitive>,
     normals: Vec<[Vec3A; 3]>,
 }
+
+/// One BVH, over `prims[first..]` in its leaf order.
+struct Part {
+    bvh: CwBvh,
+    first: usize,
+}
+
+/// A primitive whose box reaches further than this many times the size of the box of
+/// the central 98% of primitive centres, from that box's centre, goes in a BVH of its
+/// own. obvhs stores child boxes on an 8-bit grid over their parent's box; one far
+/// object makes the root's box so large that every nearby subtree under it quantises
+/// to the same few cells, and each ray then visits them all (knot.toml with one sphere
+/// at 1e6: 66% more node visits). Two BVHs keep each grid fitted to what is in it.
+const OUTLIER_DISTANCE: f32 = 64.0;
 
 /// What a shadow-ray visitor decides at each crossing.
 pub enum Crossing {
@@ -51,16 +66,25 @@ pub enum Crossing {
 }
 
 impl Accel {
-    /// Build the BVH over `geometry`.
+    /// Build the BVH (or two) over `geometry`.
     pub fn build(geometry: Geometry) -> Accel {
         let Geometry { prims, normals } = geometry;
-        if prims.is_empty() {
-            return Accel {
-                bvh: None,
-                prims,
-                normals,
-            };
+        let (core, outliers) = split_outliers(prims);
+        let mut out = Accel {
+            parts: Vec::new(),
+            prims: Vec::new(),
+            normals,
+        };
+        for group in [core, outliers] {
+            if !group.is_empty() {
+                out.add_part(group);
+            }
         }
+        out
+    }
+
+    /// A BVH over `prims`, appended.
+    fn add_part(&mut self, prims: Vec<Primitive>) {
         let boxes: Vec<PaddedBox> = prims
             .iter()
             .map(|p| {
@@ -76,16 +100,10 @@ impl Accel {
         };
         let bvh = build_cwbvh(&boxes, params, &mut Duration::default());
         // Lay the primitives out in leaf order so a leaf index is a primitive index.
-        let prims = bvh
-            .primitive_indices
-            .iter()
-            .map(|&i| prims[i as usize].clone())
-            .collect();
-        Accel {
-            bvh: Some(bvh),
-            prims,
-            normals,
-        }
+        let first = self.prims.len();
+        self.prims
+            .extend(bvh.primitive_indices.iter().map(|&i| prims[i as usize].clone()));
+        self.parts.push(Part { bvh, first });
     }
 
     pub fn primitive_count(&self) -> usize {
@@ -99,36 +117,38 @@ impl Accel {
 
     /// [`Accel::closest_hit`], adding the node visits and primitive tests to `counts`.
     pub fn closest_hit_counted(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<SurfaceHit> {
-        let bvh = self.bvh.as_ref()?;
         let woop = WoopRay::new(ray);
         let mut best: Option<(usize, f32, [f32; 3])> = None;
         let nray = NodeRay::new(ray.o, ray.d);
         let mut tmax = tmax;
-        let mut state = bvh.new_traversal(octant_direction(ray));
         let (mut nodes, mut tests) = (0u64, 0u64);
-        let mut node;
-        obvhs::traverse!(
-            bvh,
-            node,
-            state,
-            {
-                nodes += 1;
-                node::intersect(node, &nray, tmax, state.oct_inv4)
-            },
-            {
-                let id = state.primitive_id as usize;
-                tests += 1;
-                let found = match &self.prims[id] {
-                    Primitive::Triangle(tri) => tri.intersect(&woop, tmax).map(|h| (h.t, h.b)),
-                    Primitive::Sphere(s) => s.intersect(ray, tmax).map(|t| (t, [0.0; 3])),
-                    Primitive::Cone(c) => c.intersect(ray, tmax).map(|t| (t, [0.0; 3])),
-                };
-                if let Some((t, b)) = found {
-                    best = Some((id, t, b));
-                    tmax = t;
+        for part in &self.parts {
+            let bvh = &part.bvh;
+            let mut state = bvh.new_traversal(octant_direction(ray));
+            let mut node;
+            obvhs::traverse!(
+                bvh,
+                node,
+                state,
+                {
+                    nodes += 1;
+                    node::intersect(node, &nray, tmax, state.oct_inv4)
+                },
+                {
+                    let id = part.first + state.primitive_id as usize;
+                    tests += 1;
+                    let found = match &self.prims[id] {
+                        Primitive::Triangle(tri) => tri.intersect(&woop, tmax).map(|h| (h.t, h.b)),
+                        Primitive::Sphere(s) => s.intersect(ray, tmax).map(|t| (t, [0.0; 3])),
+                        Primitive::Cone(c) => c.intersect(ray, tmax).map(|t| (t, [0.0; 3])),
+                    };
+                    if let Some((t, b)) = found {
+                        best = Some((id, t, b));
+                        tmax = t;
+                    }
                 }
-            }
-        );
+            );
+        }
         counts.node_visits += nodes;
         counts.prim_tests += tests;
         let (id, t, b) = best?;
@@ -150,16 +170,14 @@ impl Accel {
         counts: &mut RayCounts,
         mut visit: impl FnMut(u32, Cross) -> Crossing,
     ) -> bool {
-        let Some(bvh) = self.bvh.as_ref() else {
-            return true;
-        };
         let woop = WoopRay::new(ray);
         let nray = NodeRay::new(ray.o, ray.d);
-        let mut state = bvh.new_traversal(octant_direction(ray));
         let (mut nodes, mut tests) = (0u64, 0u64);
         let mut reached = true;
-        let mut node;
-        'walk: {
+        'walk: for part in &self.parts {
+            let bvh = &part.bvh;
+            let mut state = bvh.new_traversal(octant_direction(ray));
+            let mut node;
             obvhs::traverse!(
                 bvh,
                 node,
@@ -169,7 +187,7 @@ impl Accel {
                     node::intersect(node, &nray, tmax, state.oct_inv4)
                 },
                 {
-                    let prim = &self.prims[state.primitive_id as usize];
+                    let prim = &self.prims[part.first + state.primitive_id as usize];
                     tests += 1;
                     let crossings = match prim {
                         Primitive::Triangle(tri) => [
@@ -202,4 +220,39 @@ impl Accel {
 #[inline]
 fn octant_direction(ray: &Ray) -> Vec3A {
     ray.d + Vec3A::ZERO
+}
+
+/// The primitives in the core of the scene, and the outliers far outside it
+/// ([`OUTLIER_DISTANCE`]); none are outliers in a scene of fewer than 8 primitives.
+fn split_outliers(prims: Vec<Primitive>) -> (Vec<Primitive>, Vec<Primitive>) {
+    if prims.len() < 8 {
+        return (prims, Vec::new());
+    }
+    let centres: Vec<Vec3A> = prims
+        .iter()
+        .map(|p| {
+            let (lo, hi) = p.bounds();
+            (lo + hi) * 0.5
+        })
+        .collect();
+    // The box of the central 98% of centres, per axis
+    let (k_lo, k_hi) = (centres.len() / 100, centres.len() - 1 - centres.len() / 100);
+    let mut lo = Vec3A::ZERO;
+    let mut hi = Vec3A::ZERO;
+    for axis in 0..3 {
+        let mut v: Vec<f32> = centres.iter().map(|c| c[axis]).collect();
+        lo[axis] = *v.select_nth_unstable_by(k_lo, f32::total_cmp).1;
+        hi[axis] = *v.select_nth_unstable_by(k_hi, f32::total_cmp).1;
+    }
+    let centre = (lo + hi) * 0.5;
+    let reach = (hi - lo).max_element().max(f32::MIN_POSITIVE) * OUTLIER_DISTANCE;
+    let far = |p: &Primitive| {
+        let (a, b) = p.bounds();
+        (a - centre).abs().max((b - centre).abs()).max_element() > reach
+    };
+    let (outliers, core): (Vec<Primitive>, Vec<Primitive>) = prims.into_iter().partition(far);
+    if core.is_empty() {
+        return (outliers, Vec::new());
+    }
+    (core, outliers)
 }

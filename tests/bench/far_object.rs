@@ -14,7 +14,8 @@ fn main() {
     let runs: usize = std::env::args().filter_map(|a| a.parse().ok()).next().unwrap_or(9);
     let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes");
     let knot = std::fs::read_to_string(scenes.join("knot.toml")).unwrap();
-    let far = format!("{knot}\n[[shapes]]\ntype = \"sphere\"\ncenter = [0, 0, -1e6]\nradius = 1\nmaterial = \"floor\"\n");
+    let far =
+        format!("{knot}\n[[shapes]]\ntype = \"sphere\"\ncenter = [0, 0, -1e6]\nradius = 1\nmaterial = \"floor\"\n");
     let time = |text: &str| {
         let scene = Scene::parse(text, Path::new("knot.toml"), &scenes).unwrap();
         let o = Overrides {
@@ -24,7 +25,10 @@ fn main() {
         };
         let s = RenderSettings::for_scene(&o, &scene).unwrap();
         let r = render(&scene, &s, &|| {});
-        (r.trace_time.as_secs_f64(), r.counts.prim_tests as f64 / r.counts.total() as f64)
+        (
+            r.trace_time.as_secs_f64(),
+            r.counts.prim_tests as f64 / r.counts.total() as f64,
+        )
     };
     let (mut a, mut b) = (Vec::new(), Vec::new());
     let (mut pa, mut pb) = (0.0, 0.0);
