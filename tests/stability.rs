@@ -601,7 +601,7 @@ const CASES: &[Case] = &[
     ),
     (
         "smooth_glass_icosphere",
-        "80-face smooth-normal glass icosphere in a white furnace at depth 400: worst pixel's loss (55% was lost at the rim)",
+        "80-face smooth-normal glass icosphere in a white furnace at depth 400: worst pixel's loss (47% was lost at the rim)",
         || {
             let dir = tempfile::tempdir().unwrap();
             let obj = icosphere_obj(dir.path());
