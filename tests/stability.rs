@@ -133,7 +133,13 @@ fn sphere_at_scale(s: f32) -> Outcome {
 /// Rays spawned from hits on a sphere of radius s: outward ones never hit it again;
 /// inward ones cross it and meet the far side at the chord 2 r cos θ.
 fn spawned_from_sphere(s: f32) -> Outcome {
-    let c = Vec3A::new(s * 0.25, -s * 0.5, s * 2.0);
+    spawned_from_sphere_at(s, Vec3A::new(s * 0.25, -s * 0.5, s * 2.0))
+}
+
+/// The same, for a sphere of radius s centred at `c`.
+fn spawned_from_sphere_at(s: f32, c: Vec3A) -> Outcome {
+    // Chord errors in f32 steps at the sphere's position: a few steps are rounding
+    let step = (c.abs().max_element() + s) as f64 * f32::EPSILON as f64;
     let mut g = Geometry::default();
     g.prims
         .push(Primitive::Sphere(Sphere::new(c, s, 0, &Transform::IDENTITY)));
@@ -146,7 +152,7 @@ fn spawned_from_sphere(s: f32) -> Outcome {
         // Aim at the sphere from outside, get the hit
         let o = c + dir * (4.0 * s);
         let Some(hit) = a.closest_hit(&Ray::new(o, -dir), f32::INFINITY) else {
-            return within(f64::INFINITY, 1e-4, "relative");
+            return within(f64::INFINITY, 8.0, "f32 steps");
         };
         let n = hit.ng;
         let out_dir = (n + Vec3A::new(0.3, -0.2, 0.1)).normalize();
@@ -159,12 +165,12 @@ fn spawned_from_sphere(s: f32) -> Outcome {
         match a.closest_hit(&inward, f32::INFINITY) {
             Some(far) => {
                 let chord = 2.0 * s as f64 * (-(in_dir.as_dvec3().dot(n.as_dvec3())));
-                worst = worst.max((far.t as f64 / chord - 1.0).abs());
+                worst = worst.max((far.t as f64 - chord).abs() / step);
             }
             None => worst = f64::INFINITY,
         }
     }
-    within(worst, 1e-4, "relative")
+    within(worst, 8.0, "f32 steps")
 }
 
 /// A unit-area-scaled triangle of size s seen from 2s: the hit distance.
@@ -413,13 +419,23 @@ const CASES: &[Case] = &[
     ("sphere_1e9", "sphere of radius 1e9", || sphere_at_scale(1e9)),
     (
         "spawn_sphere_1e-6",
-        "rays spawned from 200 hits on a radius 1e-6 sphere: out never re-hit, in meets the far side at the chord",
+        "rays spawned from 200 hits on a radius 1e-6 sphere: out never re-hit, in meets the far side at the chord (error in f32 steps at the sphere)",
         || spawned_from_sphere(1e-6),
     ),
     ("spawn_sphere_1", "the same at radius 1", || spawned_from_sphere(1.0)),
     ("spawn_sphere_1e6", "the same at radius 1e6", || {
         spawned_from_sphere(1e6)
     }),
+    (
+        "spawn_sphere_offset_1e4",
+        "the same for a unit sphere translated to (1e4, −2e4, 3e4)",
+        || spawned_from_sphere_at(1.0, Vec3A::new(1e4, -2e4, 3e4)),
+    ),
+    (
+        "spawn_sphere_offset_1e5",
+        "the same at (1e5, 1e5, −1e5), where f32 steps are 0.008 (128 steps across)",
+        || spawned_from_sphere_at(1.0, Vec3A::new(1e5, 1e5, -1e5)),
+    ),
     ("triangle_1e-6", "triangle 1e-6 across seen from 2e-6", || {
         triangle_at_scale(1e-6)
     }),

@@ -18,7 +18,7 @@ pub enum PolygonError {
     NoArea,
     #[error(
         "the polygon's {vertices} vertices do not outline a simple planar polygon \
-         (triangles cover {covered:.6} of its area {area:.6})"
+         (triangles cover {covered:.6e} of its area {area:.6e})"
     )]
     NotSimple { vertices: usize, covered: f64, area: f64 },
 }
@@ -58,7 +58,7 @@ pub fn triangulate(p: &[Vec3A]) -> Result<Vec<[usize; 3]>, PolygonError> {
         covered += 0.5 * cross.length();
         tris.push(if cross.dot(unit) >= 0.0 { [a, b, c] } else { [a, c, b] });
     }
-    if tris.is_empty() || (covered - area).abs() > 1e-6 * area.max(covered) + 1e-12 {
+    if tris.is_empty() || (covered - area).abs() > 1e-6 * area.max(covered) {
         return Err(PolygonError::NotSimple {
             vertices: n,
             covered,
