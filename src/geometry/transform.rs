@@ -31,7 +31,7 @@ impl Transform {
         let cols = [m.x_axis, m.y_axis, m.z_axis].map(|c| glam::DVec3::new(c.x as f64, c.y as f64, c.z as f64));
         let det = glam::DMat3::from_cols(cols[0], cols[1], cols[2]).determinant();
         let size = cols.iter().map(|c| c.length()).product::<f64>();
-        if !det.is_finite() || !(det.abs() > 1e-6 * size) || !world_from_object.is_finite() {
+        if !det.is_finite() || det.abs() <= 1e-6 * size || size.is_nan() || !world_from_object.is_finite() {
             return None;
         }
         Some(Transform {
