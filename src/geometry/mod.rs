@@ -131,6 +131,11 @@ pub const fn gamma(n: i32) -> f32 {
 /// underflows) nor a huge one (whose squared length overflows) is lost.
 #[inline]
 pub fn unit(v: Vec3A) -> Option<Vec3A> {
+    // The plain normalisation where the squared length is a normal f32: the same bits
+    // as before for every ordinary scene
+    if v.length_squared().is_normal() {
+        return v.try_normalize();
+    }
     let m = v.abs().max_element();
     if !(m > 0.0 && m.is_finite()) {
         return None;
@@ -144,6 +149,10 @@ pub fn unit(v: Vec3A) -> Option<Vec3A> {
 #[inline]
 pub fn triangle_normal(p: [Vec3A; 3]) -> Option<Vec3A> {
     let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
+    let n = e1.cross(e2);
+    if n.length_squared().is_normal() {
+        return n.try_normalize();
+    }
     let s = e1.abs().max_element().max(e2.abs().max_element());
     if !(s > 0.0 && s.is_finite()) {
         return None;
