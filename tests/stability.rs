@@ -6,7 +6,7 @@
 //! case that fails; with SNELL_STABILITY_REPORT=path it also writes each measured
 //! error there (the table in docs/stability.md).
 
-use crate::common::{data_dir, render_with, scene};
+use crate::common::{data_dir, icosphere, render_with, scene};
 use glam::{DVec3, Vec3A};
 use snell::accel::Accel;
 use snell::geometry::{Geometry, Primitive, Ray, Sphere, Transform, spawn_origin, triangle_normal};
@@ -284,64 +284,13 @@ material = "diamond"
 "#;
 
 fn icosphere_obj(dir: &Path) -> std::path::PathBuf {
-    // An icosahedron subdivided once (80 faces), with its vertex normals: smooth glass.
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut v: Vec<DVec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-    .collect();
-    let faces = [
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    let mut out = Vec::new();
-    let mut mid = std::collections::HashMap::new();
-    let mut midpoint = |a: usize, b: usize, v: &mut Vec<DVec3>| {
-        *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-            v.push(((v[a] + v[b]) * 0.5).normalize());
-            v.len() - 1
-        })
-    };
-    for [a, b, c] in faces {
-        let (ab, bc, ca) = (midpoint(a, b, &mut v), midpoint(b, c, &mut v), midpoint(c, a, &mut v));
-        out.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-    }
+    // An icosahedron subdivided once (80 faces), its vertex normals radial: smooth glass.
+    let mesh = icosphere(1);
     let mut text = String::new();
-    for p in &v {
+    for p in &mesh.positions {
         text += &format!("v {} {} {}\nvn {} {} {}\n", p.x, p.y, p.z, p.x, p.y, p.z);
     }
-    for f in &out {
+    for f in &mesh.triangles {
         text += &format!("f {0}//{0} {1}//{1} {2}//{2}\n", f[0] + 1, f[1] + 1, f[2] + 1);
     }
     let path = dir.join("icosphere.obj");

@@ -2,7 +2,7 @@
 
 mod cli; // every example scene renders; bad scene files are rejected cleanly; determinism
 mod colour; // unclamped RGB emitters and absorption, the scene wavelength density, its determinism
-mod common; // shared helpers: scenes from text, renders, the CLI binary
+mod common; // shared helpers: scenes from text, renders, the CLI binary, an icosphere
 mod dispersion; // Abbe form, F/C lines, prism deviation, slab energy, TIR in a packet, adaptive convergence, media, Beer–Lambert
 mod docs; // every TOML snippet in docs/scene-format.md parses
 mod nff; // NFF entities and errors, cones, concave polygons, exact SPD statistics, the SPD scenes

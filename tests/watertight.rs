@@ -1,71 +1,11 @@
 //! Watertightness: rays from inside a closed mesh, aimed exactly at its vertices and at
 //! points on its edges, must all hit it.
 
+use crate::common::icosphere;
 use glam::Vec3A;
 use snell::accel::Accel;
-use snell::geometry::{Geometry, MeshData, Ray, Transform};
+use snell::geometry::{Geometry, Ray, Transform};
 use snell::sampler::SampleRng;
-use std::collections::HashMap;
-
-/// An icosphere: an icosahedron subdivided `levels` times, pushed onto the unit sphere.
-fn icosphere(levels: u32) -> MeshData {
-    let t = (1.0 + 5f32.sqrt()) / 2.0;
-    let mut p: Vec<Vec3A> = [
-        [-1.0, t, 0.0],
-        [1.0, t, 0.0],
-        [-1.0, -t, 0.0],
-        [1.0, -t, 0.0],
-        [0.0, -1.0, t],
-        [0.0, 1.0, t],
-        [0.0, -1.0, -t],
-        [0.0, 1.0, -t],
-        [t, 0.0, -1.0],
-        [t, 0.0, 1.0],
-        [-t, 0.0, -1.0],
-        [-t, 0.0, 1.0],
-    ]
-    .iter()
-    .map(|v| Vec3A::from_array(*v).normalize())
-    .collect();
-    let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..levels {
-        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
-        let mut next = Vec::new();
-        for [a, b, c] in f {
-            let mut m = |i: u32, j: u32| {
-                *mid.entry((i.min(j), i.max(j))).or_insert_with(|| {
-                    p.push(((p[i as usize] + p[j as usize]) * 0.5).normalize());
-                    (p.len() - 1) as u32
-                })
-            };
-            let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
-            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        f = next;
-    }
-    MeshData::from_triangles(p, f)
-}
 
 #[test]
 fn rays_at_vertices_and_edges_of_a_closed_mesh_never_leak() {

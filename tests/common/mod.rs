@@ -1,8 +1,11 @@
 //! Helpers shared by the test modules.
 
+use glam::Vec3A;
+use snell::geometry::MeshData;
 use snell::render::{Rendered, render};
 use snell::scene::Scene;
 use snell::settings::{Overrides, RenderSettings};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// The repository's data folder.
@@ -31,4 +34,64 @@ pub fn render_with(scene: &Scene, o: Overrides) -> Rendered {
 /// The snell binary built for these tests.
 pub fn snell_bin() -> &'static str {
     env!("CARGO_BIN_EXE_snell")
+}
+
+/// An icosphere: an icosahedron subdivided `levels` times, pushed onto the unit sphere.
+pub fn icosphere(levels: u32) -> MeshData {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let mut p: Vec<Vec3A> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .iter()
+    .map(|v| Vec3A::from_array(*v).normalize())
+    .collect();
+    let mut f: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..levels {
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut next = Vec::new();
+        for [a, b, c] in f {
+            let mut m = |i: u32, j: u32| {
+                *mid.entry((i.min(j), i.max(j))).or_insert_with(|| {
+                    p.push(((p[i as usize] + p[j as usize]) * 0.5).normalize());
+                    (p.len() - 1) as u32
+                })
+            };
+            let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        f = next;
+    }
+    MeshData::from_triangles(p, f)
 }
