@@ -17,6 +17,7 @@ use obvhs::aabb::Aabb;
 use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::build_cwbvh;
 use obvhs::{Boundable, BvhBuildParams};
+use std::ops::ControlFlow;
 use std::time::Duration;
 
 mod node;
@@ -119,38 +120,18 @@ impl Accel {
     pub fn closest_hit_counted(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<SurfaceHit> {
         let woop = WoopRay::new(ray);
         let mut best: Option<(usize, f32, [f32; 3])> = None;
-        let nray = NodeRay::new(ray.o, ray.d);
-        let mut tmax = tmax;
-        let (mut nodes, mut tests) = (0u64, 0u64);
-        for part in &self.parts {
-            let bvh = &part.bvh;
-            let mut state = bvh.new_traversal(octant_direction(ray));
-            let mut node;
-            obvhs::traverse!(
-                bvh,
-                node,
-                state,
-                {
-                    nodes += 1;
-                    node::intersect(node, &nray, tmax, state.oct_inv4)
-                },
-                {
-                    let id = part.first + state.primitive_id as usize;
-                    tests += 1;
-                    let found = match &self.prims[id] {
-                        Primitive::Triangle(tri) => tri.intersect(&woop, tmax).map(|h| (h.t, h.b)),
-                        Primitive::Sphere(s) => s.intersect(ray, tmax).map(|t| (t, [0.0; 3])),
-                        Primitive::Cone(c) => c.intersect(ray, tmax).map(|t| (t, [0.0; 3])),
-                    };
-                    if let Some((t, b)) = found {
-                        best = Some((id, t, b));
-                        tmax = t;
-                    }
-                }
-            );
-        }
-        counts.node_visits += nodes;
-        counts.prim_tests += tests;
+        let _ = self.walk(ray, tmax, counts, |id, tmax| {
+            let found = match &self.prims[id] {
+                Primitive::Triangle(tri) => tri.intersect(&woop, *tmax).map(|h| (h.t, h.b)),
+                Primitive::Sphere(s) => s.intersect(ray, *tmax).map(|t| (t, [0.0; 3])),
+                Primitive::Cone(c) => c.intersect(ray, *tmax).map(|t| (t, [0.0; 3])),
+            };
+            if let Some((t, b)) = found {
+                best = Some((id, t, b));
+                *tmax = t;
+            }
+            ControlFlow::Continue(())
+        });
         let (id, t, b) = best?;
         Some(match &self.prims[id] {
             Primitive::Triangle(tri) => tri.surface(&TriangleHit { t, b }, &self.normals),
@@ -171,9 +152,44 @@ impl Accel {
         mut visit: impl FnMut(u32, Cross) -> Crossing,
     ) -> bool {
         let woop = WoopRay::new(ray);
+        let walked = self.walk(ray, tmax, counts, |id, tmax| {
+            let prim = &self.prims[id];
+            let crossings = match prim {
+                Primitive::Triangle(tri) => [
+                    tri.intersect(&woop, *tmax).map(|h| Cross {
+                        t: h.t,
+                        entering: tri.faces(ray.d, &self.normals),
+                    }),
+                    None,
+                ],
+                Primitive::Sphere(s) => s.crossings(ray, *tmax),
+                Primitive::Cone(c) => c.crossings(ray, *tmax),
+            };
+            for c in crossings.into_iter().flatten() {
+                if let Crossing::Stop = visit(prim.material(), c) {
+                    return ControlFlow::Break(());
+                }
+            }
+            ControlFlow::Continue(())
+        });
+        walked.is_continue()
+    }
+
+    /// The one BVH walk: every primitive whose box the ray enters before `tmax`, over
+    /// every part, handed to `visit` with the current `tmax`, which it may lower (a
+    /// closest hit) or end the walk (a blocked shadow ray). Counts node visits and
+    /// primitive tests.
+    #[inline(always)]
+    fn walk(
+        &self,
+        ray: &Ray,
+        mut tmax: f32,
+        counts: &mut RayCounts,
+        mut visit: impl FnMut(usize, &mut f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
         let nray = NodeRay::new(ray.o, ray.d);
         let (mut nodes, mut tests) = (0u64, 0u64);
-        let mut reached = true;
+        let mut flow = ControlFlow::Continue(());
         'walk: for part in &self.parts {
             let bvh = &part.bvh;
             let mut state = bvh.new_traversal(octant_direction(ray));
@@ -187,31 +203,17 @@ impl Accel {
                     node::intersect(node, &nray, tmax, state.oct_inv4)
                 },
                 {
-                    let prim = &self.prims[part.first + state.primitive_id as usize];
                     tests += 1;
-                    let crossings = match prim {
-                        Primitive::Triangle(tri) => [
-                            tri.intersect(&woop, tmax).map(|h| Cross {
-                                t: h.t,
-                                entering: tri.faces(ray.d, &self.normals),
-                            }),
-                            None,
-                        ],
-                        Primitive::Sphere(s) => s.crossings(ray, tmax),
-                        Primitive::Cone(c) => c.crossings(ray, tmax),
-                    };
-                    for c in crossings.into_iter().flatten() {
-                        if let Crossing::Stop = visit(prim.material(), c) {
-                            reached = false;
-                            break 'walk;
-                        }
+                    if visit(part.first + state.primitive_id as usize, &mut tmax).is_break() {
+                        flow = ControlFlow::Break(());
+                        break 'walk;
                     }
                 }
             );
         }
         counts.node_visits += nodes;
         counts.prim_tests += tests;
-        reached
+        flow
     }
 }
 
