@@ -224,7 +224,14 @@ impl Geometry {
 
     /// An error when some primitive reaches beyond ±[`MAX_COORDINATE`].
     pub fn check_extent(&self) -> Result<(), String> {
-        let far = self.prims.iter().map(|p| p.detail().2).fold(0.0f32, f32::max);
+        let reach: Vec<f32> = self.prims.iter().map(|p| p.detail().2).collect();
+        if reach.iter().any(|r| !r.is_finite()) {
+            return Err(format!(
+                "a shape's coordinates or size overflow f32 (beyond 3.4e38) once placed; \
+                 snell supports coordinates up to ±{MAX_COORDINATE:.0e}: scale the scene down"
+            ));
+        }
+        let far = reach.into_iter().fold(0.0f32, f32::max);
         if far > MAX_COORDINATE {
             return Err(format!(
                 "the scene reaches {far:.3e} from the origin; snell supports coordinates up to ±{MAX_COORDINATE:.0e} \
