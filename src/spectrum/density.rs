@@ -54,8 +54,6 @@ pub struct WavelengthDensity {
     /// For each of GUIDE equal slices of probability, the cell its start falls in,
     /// so that inversion starts next to its answer (Chen & Asau's guide table).
     guide: Box<[u16; GUIDE]>,
-    /// The weight α of the scene's shape in the mixture.
-    pub scene_weight: f64,
 }
 
 /// The scene's emitters, ready for choosing a density.
@@ -149,12 +147,7 @@ impl WavelengthDensity {
             }
             *g = cell as u16;
         }
-        WavelengthDensity {
-            node,
-            cdf,
-            guide,
-            scene_weight: alpha,
-        }
+        WavelengthDensity { node, cdf, guide }
     }
 
     /// The wavelength (nm) at which the cumulative probability is `u` in [0, 1), and
