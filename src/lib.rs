@@ -9,15 +9,19 @@
 #![forbid(unsafe_code)]
 
 pub mod accel;
+pub mod budget;
 pub mod cli;
 pub mod colour;
 pub mod film;
 pub mod generate;
 pub mod geometry;
 pub mod integrator;
+pub mod input;
+pub mod interrupt;
 pub mod ior;
 pub mod media;
 pub mod optics;
+pub mod options;
 pub mod output;
 pub mod pov;
 pub mod probe;

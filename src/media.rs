@@ -8,7 +8,7 @@
 //! dielectrics scheme of Schmidt and Budge (2002): a surface of a medium that lies
 //! inside one of higher priority is not an optical interface, so a liquid can overlap
 //! the wall of its glass and an air bubble can sit in glass. With every priority
-//! equal (the default) and no nesting, it is the seed's rule: every interface is
+//! equal (the default) and no nesting, it is the classic Whitted rule: every interface is
 //! between a solid and air.
 
 use crate::scene::Material;

@@ -1,5 +1,5 @@
 //! NFF to POV-Ray 3.7 scene language, for the side-by-side benchmark
-//! (tests/bench/povray.sh, docs/povray.md).
+//! (tests/bench/povray.py, docs/povray.md).
 //!
 //! The POV-Ray scene asks for the same work snell does in `--spd` mode: the same
 //! camera, lights at the SPD's intensity √L/(2L) and the same ambient, Phong

@@ -72,8 +72,19 @@ impl Tally {
 /// Render `scene` with `settings`; `on_row` is called once per finished row (for a
 /// progress bar), from any thread.
 pub fn render(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Sync)) -> Rendered {
+    render_until(scene, settings, on_row, &|| false).expect("a render that is never stopped finishes")
+}
+
+/// [`render`], stopped early if `stop` turns true (it is read before every pixel):
+/// then None.
+pub fn render_until(
+    scene: &Scene,
+    settings: &RenderSettings,
+    on_row: &(dyn Fn() + Sync),
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Option<Rendered> {
     if settings.pixel_sampling == PixelSampling::Corners {
-        return render_corners(scene, settings, on_row);
+        return render_corners(scene, settings, on_row, stop);
     }
     let spectral_start = Instant::now();
     let camera = scene.camera.with_resolution(settings.width, settings.height);
@@ -89,6 +100,9 @@ pub fn render(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Syn
             let mut row = FilmRow::new(settings.width);
             let mut tally = Tally::default();
             for x in 0..settings.width {
+                if stop() {
+                    break;
+                }
                 let pixel = y as u64 * settings.width as u64 + x as u64;
                 for s in 0..settings.spp {
                     let mut rng = SampleRng::new(settings.seed, pixel, s as u64);
@@ -117,13 +131,21 @@ pub fn render(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Syn
         total.add(&tally);
         film_rows.push(row);
     }
+    if stop() {
+        return None;
+    }
     let film = Film::from_rows(settings.width, settings.height, film_rows, settings.spp);
-    total.into_rendered(film, &integrator, spectral_time, start)
+    Some(total.into_rendered(film, &integrator, spectral_time, start))
 }
 
 /// The SPD's sampling: one eye ray through every pixel corner, (w+1)×(h+1) in all,
 /// and each pixel the mean of its four corners. `on_row` is called per corner row.
-fn render_corners(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Sync)) -> Rendered {
+fn render_corners(
+    scene: &Scene,
+    settings: &RenderSettings,
+    on_row: &(dyn Fn() + Sync),
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Option<Rendered> {
     let spectral_start = Instant::now();
     let camera = scene.camera.with_resolution(settings.width, settings.height);
     let integrator = Integrator::new(scene, settings);
@@ -139,6 +161,7 @@ fn render_corners(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() +
         .map(|y| {
             let mut tally = Tally::default();
             let corners = (0..cw)
+                .take_while(|_| !stop())
                 .map(|x| {
                     let corner = y as u64 * cw as u64 + x as u64;
                     let mut rng = SampleRng::new(settings.seed, corner, 0);
@@ -153,6 +176,9 @@ fn render_corners(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() +
         })
         .collect();
 
+    if stop() {
+        return None;
+    }
     let mut total = Tally::default();
     for (_, tally) in &rows {
         total.add(tally);
@@ -172,5 +198,5 @@ fn render_corners(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() +
         })
         .collect();
     let film = Film::from_rows(settings.width, settings.height, film_rows, 4);
-    total.into_rendered(film, &integrator, spectral_time, start)
+    Some(total.into_rendered(film, &integrator, spectral_time, start))
 }

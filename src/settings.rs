@@ -2,7 +2,10 @@
 //! unchecked number. Values come from the command line, then the scene's `[render]`
 //! table, then the defaults below.
 
-use crate::scene::{Scene, ShadingMode};
+use crate::options::{
+    Dispersion, MAX_DEPTH, MAX_RESOLUTION, MAX_SPP, MAX_TOLERANCE_DEG, RenderOptions, ShadingMode,
+};
+use crate::scene::Scene;
 use crate::spectrum::{MAX_WAVELENGTHS, WavelengthSampling};
 
 /// Default packet size for scenes without dispersion: the best error per unit time
@@ -38,22 +41,6 @@ pub struct RenderSettings {
     pub dispersion_tolerance: f32,
 }
 
-/// What a packet does at an interface whose index varies with wavelength
-/// (docs/dispersion.md).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "snake_case")]
-pub enum Dispersion {
-    /// Stay together while every wavelength's refracted direction agrees within the
-    /// tolerance; otherwise split in halves, down to single wavelengths.
-    #[default]
-    Adaptive,
-    /// Always split into single-wavelength rays.
-    Split,
-    /// Keep one wavelength (the hero), its weight scaled by the packet's size, as
-    /// pbrt-v4 does: no splitting, but colour noise.
-    Hero,
-}
-
 /// Where in each pixel the camera rays go.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PixelSampling {
@@ -65,34 +52,13 @@ pub enum PixelSampling {
     Corners,
 }
 
-/// Settings as asked for, each optional: a command line, say.
-#[derive(Clone, Debug, Default)]
-pub struct Overrides {
-    pub width: Option<u32>,
-    pub height: Option<u32>,
-    pub spp: Option<u32>,
-    pub wavelengths: Option<u32>,
-    pub sampling: Option<WavelengthSampling>,
-    pub max_depth: Option<u32>,
-    pub cutoff: Option<f64>,
-    pub seed: Option<u64>,
-    pub mode: Option<ShadingMode>,
-    /// Follow the SPD procedure: corner rays, depth 5, no adaptive cutoff.
-    pub spd: bool,
-    pub dispersion: Option<Dispersion>,
-    /// Degrees; by default a quarter of the angle a pixel subtends.
-    pub dispersion_tolerance: Option<f64>,
-}
-
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum SettingsError {
-    #[error("{what} must be at least {min}, got {got}")]
-    TooSmall { what: &'static str, min: u64, got: u64 },
-    #[error("--wavelengths must be at most {MAX_WAVELENGTHS}, got {0}")]
-    TooManyWavelengths(u32),
+    #[error("--{what} must be from {min} to {max}, got {got}")]
+    OutOfRange { what: &'static str, min: u64, max: u64, got: u64 },
     #[error("--cutoff must be a finite number at least 0, got {0}")]
     BadCutoff(f64),
-    #[error("--dispersion-tolerance must be a finite angle in degrees, at least 0, got {0}")]
+    #[error("--dispersion-tolerance must be a finite angle from 0 to {MAX_TOLERANCE_DEG} degrees, got {0}")]
     BadTolerance(f64),
     #[error("--spd traces one ray per pixel corner; it takes no --spp")]
     SpdSpp,
@@ -101,53 +67,50 @@ pub enum SettingsError {
 }
 
 impl RenderSettings {
-    /// Merge the overrides over the scene's `[render]` table, over snell's defaults,
-    /// and check every value.
-    pub fn for_scene(o: &Overrides, scene: &Scene) -> Result<RenderSettings, SettingsError> {
-        let defaults = &scene.defaults;
+    /// Merge `o` (the command line, say) over the scene's `[render]` table, over
+    /// snell's defaults, and check every value: this is the one validator, for values
+    /// that clap and serde have checked already and for a library caller's.
+    pub fn for_scene(o: &RenderOptions, scene: &Scene) -> Result<RenderSettings, SettingsError> {
+        // The SPD procedure fixes depth, cutoff and mode unless the command line sets
+        // them; the scene file's values do not apply to it.
+        let (spd, cli) = (o.spd, o);
+        let o = o.or(&scene.render);
         let dispersive = scene.has_dispersion();
-        let at_least = |what, min: u64, got: u64| {
-            if got < min {
-                Err(SettingsError::TooSmall { what, min, got })
+        let range = |what, min: u64, max: u64, got: u64| {
+            if got < min || got > max {
+                Err(SettingsError::OutOfRange { what, min, max, got })
             } else {
                 Ok(())
             }
         };
         let width = o.width.unwrap_or(scene.camera.width);
         let height = o.height.unwrap_or(scene.camera.height);
-        at_least("--width", 1, width as u64)?;
-        at_least("--height", 1, height as u64)?;
+        range("width", 1, MAX_RESOLUTION as u64, width as u64)?;
+        range("height", 1, MAX_RESOLUTION as u64, height as u64)?;
         if width as u64 * height as u64 > 1 << 31 {
             return Err(SettingsError::TooLarge(width as u64 * height as u64));
         }
-        if o.spd && o.spp.is_some_and(|s| s != 1) {
+        if spd && o.spp.is_some_and(|s| s != 1) {
             return Err(SettingsError::SpdSpp);
         }
-        let spp = if o.spd { 1 } else { o.spp.or(defaults.spp).unwrap_or(1) };
-        at_least("--spp", 1, spp as u64)?;
-        let wavelengths = o.wavelengths.or(defaults.wavelengths).unwrap_or(if dispersive {
+        let spp = if spd { 1 } else { o.spp.unwrap_or(1) };
+        range("spp", 1, MAX_SPP as u64, spp as u64)?;
+        let wavelengths = o.wavelengths.unwrap_or(if dispersive {
             DEFAULT_WAVELENGTHS_DISPERSIVE
         } else {
             DEFAULT_WAVELENGTHS
         } as u32);
-        at_least("--wavelengths", 1, wavelengths as u64)?;
-        if wavelengths as usize > MAX_WAVELENGTHS {
-            return Err(SettingsError::TooManyWavelengths(wavelengths));
-        }
-        let max_depth = o
-            .max_depth
-            .or(if o.spd { Some(SPD_DEPTH) } else { defaults.max_depth })
-            .unwrap_or(5);
-        at_least("--max-depth", 1, max_depth as u64)?;
-        let cutoff = o
-            .cutoff
-            .or(if o.spd { Some(0.0) } else { defaults.cutoff.map(|c| c.0) })
-            .unwrap_or(1e-4);
+        range("wavelengths", 1, MAX_WAVELENGTHS as u64, wavelengths as u64)?;
+        let max_depth = if spd { cli.max_depth.unwrap_or(SPD_DEPTH) } else { o.max_depth.unwrap_or(5) };
+        range("max-depth", 1, MAX_DEPTH as u64, max_depth as u64)?;
+        let cutoff = if spd { cli.cutoff.unwrap_or(0.0) } else { o.cutoff.unwrap_or(1e-4) };
         if !(cutoff.is_finite() && cutoff >= 0.0) {
             return Err(SettingsError::BadCutoff(cutoff));
         }
-        let tolerance = match o.dispersion_tolerance.or(defaults.dispersion_tolerance.map(|t| t.0)) {
-            Some(t) if !(t.is_finite() && t >= 0.0) => return Err(SettingsError::BadTolerance(t)),
+        let tolerance = match o.dispersion_tolerance {
+            Some(t) if !(t.is_finite() && (0.0..=MAX_TOLERANCE_DEG).contains(&t)) => {
+                return Err(SettingsError::BadTolerance(t));
+            }
             Some(t) => t.to_radians() as f32,
             None => DISPERSION_TOLERANCE_PIXELS * scene.camera.with_resolution(width, height).pixel_angle(),
         };
@@ -156,17 +119,17 @@ impl RenderSettings {
             height,
             spp,
             wavelengths: wavelengths as usize,
-            sampling: o.sampling.or(defaults.wavelength_sampling).unwrap_or(DEFAULT_SAMPLING),
+            sampling: o.wavelength_sampling.unwrap_or(DEFAULT_SAMPLING),
             max_depth,
             cutoff: cutoff as f32,
-            seed: o.seed.or(defaults.seed).unwrap_or(0),
-            mode: o.mode.unwrap_or(if o.spd { ShadingMode::Classic } else { scene.mode }),
-            pixel_sampling: if o.spd {
+            seed: o.seed.unwrap_or(0),
+            mode: if spd { cli.mode.unwrap_or(ShadingMode::Classic) } else { o.mode.unwrap_or_default() },
+            pixel_sampling: if spd {
                 PixelSampling::Corners
             } else {
                 PixelSampling::Jittered
             },
-            dispersion: o.dispersion.or(defaults.dispersion).unwrap_or_default(),
+            dispersion: o.dispersion.unwrap_or_default(),
             dispersion_tolerance: tolerance,
         })
     }

@@ -233,8 +233,8 @@ fn bad_flags_are_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let scene = data_dir().join("scenes/room.toml");
     for (flags, words) in [
-        (vec!["--spp", "0"], "--spp must be at least 1"),
-        (vec!["--wavelengths", "33"], "at most 32"),
+        (vec!["--spp", "0"], "0 is not in 1..=1048576"),
+        (vec!["--wavelengths", "33"], "33 is not in 1..=32"),
         (vec!["--cutoff", "nan"], "--cutoff"),
         (vec!["--threads", "0"], "--threads"),
         (vec!["-o", "x.png"], "must end in .exr"),

@@ -7,7 +7,7 @@ use glam::{DMat3, DVec3};
 use snell::colour::{ColourSpace, linear_srgb_from_xyz};
 use snell::sampler::SampleRng;
 use snell::scene::{SpectrumKind, parse_spectrum};
-use snell::settings::Overrides;
+use snell::options::RenderOptions;
 use snell::spectrum::*;
 use std::path::Path;
 
@@ -94,7 +94,7 @@ fn an_rgb_emitter_renders_as_its_rgb() {
     );
     let r = render_with(
         &s,
-        Overrides {
+        RenderOptions {
             spp: Some(64),
             ..Default::default()
         },
@@ -224,16 +224,16 @@ fn a_scene_with_flat_emitters_renders_exactly_as_uniform_sampling() {
         let run = |mode| {
             render_with(
                 &s,
-                Overrides {
+                RenderOptions {
                     spp: Some(spp),
-                    sampling: Some(mode),
+                    wavelength_sampling: Some(mode),
                     ..Default::default()
                 },
             )
         };
         let default = render_with(
             &s,
-            Overrides {
+            RenderOptions {
                 spp: Some(spp),
                 ..Default::default()
             },
@@ -245,11 +245,11 @@ fn a_scene_with_flat_emitters_renders_exactly_as_uniform_sampling() {
     // The check can fail: an F11 light changes the packets, and so the image.
     let f11 = FLAT_LIT.replace("intensity = 20", "intensity = { illuminant = \"F11\", scale = 20 }");
     let s = scene(&f11);
-    let scene_mode = render_with(&s, Overrides::default());
+    let scene_mode = render_with(&s, RenderOptions::default());
     let uniform = render_with(
         &s,
-        Overrides {
-            sampling: Some(WavelengthSampling::Stratified),
+        RenderOptions {
+            wavelength_sampling: Some(WavelengthSampling::Stratified),
             ..Default::default()
         },
     );

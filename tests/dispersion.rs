@@ -9,10 +9,11 @@ use snell::geometry::Ray;
 use snell::integrator::{Integrator, RayCounts};
 use snell::ior::{Ior, LAMBDA_C, LAMBDA_D, LAMBDA_F, named_glass};
 use snell::scene::Scene;
-use snell::settings::{Dispersion, Overrides, RenderSettings};
+use snell::options::{Dispersion, RenderOptions};
+use snell::settings::RenderSettings;
 use snell::spectrum::{WavelengthSampling, Wavelengths};
 
-fn settings_for(s: &Scene, o: Overrides) -> RenderSettings {
+fn settings_for(s: &Scene, o: RenderOptions) -> RenderSettings {
     RenderSettings::for_scene(&o, s).unwrap()
 }
 
@@ -176,7 +177,7 @@ fn landing_x(origin: (f64, f64), dir: (f64, f64), n: f64) -> Option<(f64, (f64, 
 #[test]
 fn a_thin_line_seen_through_a_prism_lands_where_snells_law_says() {
     let s = prism_scene();
-    let o = Overrides {
+    let o = RenderOptions {
         dispersion: Some(Dispersion::Split),
         ..Default::default()
     };
@@ -267,7 +268,7 @@ fn a_slab_reflects_plus_transmits_one_per_wavelength() {
     for ior in ["1.5", "\"N-SF11\"", "\"diamond\""] {
         let s = slab(ior);
         for dispersion in [Dispersion::Split, Dispersion::Adaptive] {
-            let o = Overrides {
+            let o = RenderOptions {
                 max_depth: Some(24),
                 cutoff: Some(0.0),
                 dispersion: Some(dispersion),
@@ -323,7 +324,7 @@ fn total_internal_reflection_splits_a_packet_by_wavelength() {
     for dispersion in [Dispersion::Split, Dispersion::Adaptive] {
         let set = settings_for(
             &s,
-            Overrides {
+            RenderOptions {
                 dispersion: Some(dispersion),
                 ..Default::default()
             },
@@ -357,16 +358,16 @@ fn total_internal_reflection_splits_a_packet_by_wavelength() {
 fn adaptive_splitting_converges_to_always_split() {
     let mut s = Scene::load(&crate::common::data_dir().join("scenes/prism.toml")).unwrap();
     s.camera = s.camera.with_resolution(160, 120);
-    let base = Overrides {
+    let base = RenderOptions {
         width: Some(160),
         height: Some(120),
         spp: Some(1),
-        sampling: Some(WavelengthSampling::Quadrature),
+        wavelength_sampling: Some(WavelengthSampling::Quadrature),
         ..Default::default()
     };
     let split = render_with(
         &s,
-        Overrides {
+        RenderOptions {
             dispersion: Some(Dispersion::Split),
             ..base.clone()
         },
@@ -375,7 +376,7 @@ fn adaptive_splitting_converges_to_always_split() {
     for tol in [20.0, 5.0, 1.0, 0.2, 0.05, 0.0] {
         let r = render_with(
             &s,
-            Overrides {
+            RenderOptions {
                 dispersion: Some(Dispersion::Adaptive),
                 dispersion_tolerance: Some(tol),
                 ..base.clone()
@@ -413,7 +414,7 @@ fn hero_wavelengths_are_unbiased_in_a_white_furnace() {
     let s = slab("\"N-SF11\"");
     let r = render_with(
         &s,
-        Overrides {
+        RenderOptions {
             dispersion: Some(Dispersion::Hero),
             max_depth: Some(24),
             cutoff: Some(0.0),
@@ -483,7 +484,7 @@ fn an_air_bubble_in_glass_refracts_as_glass_to_air() {
         material = "outer"
         "#,
     );
-    let o = Overrides {
+    let o = RenderOptions {
         spp: Some(1),
         ..Default::default()
     };
@@ -529,7 +530,7 @@ fn beer_lambert_dims_refracted_and_shadow_rays_by_the_path_length() {
         material = "tinted"
         "#,
     );
-    let r = render_with(&s, Overrides::default());
+    let r = render_with(&s, RenderOptions::default());
     let y = r.film.xyz[0][1];
     assert!(
         (y - (-1.0f64).exp()).abs() < 2e-4,
@@ -569,7 +570,7 @@ fn beer_lambert_dims_refracted_and_shadow_rays_by_the_path_length() {
         material = "white"
         "#,
     );
-    let y = render_with(&floor_above, Overrides::default()).film.xyz[0][1];
+    let y = render_with(&floor_above, RenderOptions::default()).film.xyz[0][1];
     assert!(
         (y - (-2.0f64).exp()).abs() < 2e-3,
         "Y = {y}, e^-2 = {}",

@@ -9,7 +9,8 @@ use snell::geometry::{Cone, Geometry, Primitive, Ray, triangulate};
 use snell::render::render;
 use snell::scene::nff::{Nff, Object};
 use snell::scene::{Format, Scene, SceneError};
-use snell::settings::{Overrides, RenderSettings};
+use snell::options::RenderOptions;
+use snell::settings::RenderSettings;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -18,7 +19,7 @@ fn nff(text: &str) -> Result<Scene, SceneError> {
 }
 
 fn spd_settings(scene: &Scene, width: u32) -> RenderSettings {
-    let o = Overrides {
+    let o = RenderOptions {
         spd: true,
         width: Some(width),
         height: Some(width),

@@ -5,7 +5,7 @@ use glam::Vec3A;
 use snell::geometry::Ray;
 use snell::integrator::{Integrator, RayCounts};
 use snell::scene::Scene;
-use snell::settings::Overrides;
+use snell::options::RenderOptions;
 use snell::spectrum::{WavelengthSampling, Wavelengths, cie_cmf};
 
 /// Two parallel K_S = 0.5 mirrors 2 apart, a camera between them looking at one.
@@ -49,7 +49,7 @@ fn cutoff_casts_exactly_the_rays_the_seed_rule_predicts() {
     for (cutoff, depth) in [(0.1, 20), (0.1, 3), (0.125, 20), (0.13, 20), (0.0, 6), (0.6, 20)] {
         let r = render_with(
             &s,
-            Overrides {
+            RenderOptions {
                 cutoff: Some(cutoff),
                 max_depth: Some(depth),
                 ..Default::default()
@@ -107,8 +107,8 @@ fn point_light_at_the_centre_of_a_diffuse_sphere_gives_the_analytic_radiance() {
         let s = lit_sphere(mode);
         let r = render_with(
             &s,
-            Overrides {
-                sampling: Some(WavelengthSampling::Quadrature),
+            RenderOptions {
+                wavelength_sampling: Some(WavelengthSampling::Quadrature),
                 ..Default::default()
             },
         );
@@ -168,8 +168,8 @@ const SPHERE_AT: &str = r#"
 
 #[test]
 fn an_ior_1_fully_transmissive_object_is_invisible_and_casts_no_shadow() {
-    let o = || Overrides {
-        sampling: Some(WavelengthSampling::Quadrature),
+    let o = || RenderOptions {
+        wavelength_sampling: Some(WavelengthSampling::Quadrature),
         spp: Some(2),
         ..Default::default()
     };
@@ -198,7 +198,7 @@ fn an_ior_1_fully_transmissive_object_is_invisible_and_casts_no_shadow() {
 
 /// Radiance of one ray at a packet, through the renderer's integrator.
 fn radiance(s: &Scene, ray: Ray, wl: &Wavelengths) -> snell::spectrum::SampledSpectrum {
-    let set = settings(s, Overrides::default());
+    let set = settings(s, RenderOptions::default());
     let mut counts = RayCounts::default();
     Integrator::new(s, &set).camera_ray(&ray, wl, &mut counts).0
 }
@@ -274,7 +274,7 @@ fn an_opaque_occluder_blocks_the_light() {
 #[test]
 fn constant_ior_scenes_never_split_and_dispersive_ones_do() {
     let room = Scene::load(&data_dir().join("scenes/room.toml")).unwrap();
-    let small = Overrides {
+    let small = RenderOptions {
         width: Some(64),
         height: Some(48),
         spp: Some(1),
@@ -285,7 +285,7 @@ fn constant_ior_scenes_never_split_and_dispersive_ones_do() {
     assert_eq!(r.counts.splits, 0);
     assert!(!room.has_dispersion());
     assert_eq!(
-        settings(&room, Overrides::default()).wavelengths,
+        settings(&room, RenderOptions::default()).wavelengths,
         32,
         "default packet without dispersion"
     );
@@ -293,7 +293,7 @@ fn constant_ior_scenes_never_split_and_dispersive_ones_do() {
     let prism = Scene::load(&data_dir().join("scenes/prism.toml")).unwrap();
     assert!(prism.has_dispersion());
     assert_eq!(
-        settings(&prism, Overrides::default()).wavelengths,
+        settings(&prism, RenderOptions::default()).wavelengths,
         16,
         "default packet with dispersion"
     );
@@ -333,11 +333,11 @@ fn physical_dielectrics_conserve_energy_in_a_white_furnace() {
         let s = furnace(ior);
         // Always split: a packet kept together follows one direction, which can trap
         // a wavelength near the critical angle (docs/dispersion.md).
-        let deep = Overrides {
-            sampling: Some(WavelengthSampling::Quadrature),
+        let deep = RenderOptions {
+            wavelength_sampling: Some(WavelengthSampling::Quadrature),
             max_depth: Some(24),
             cutoff: Some(0.0),
-            dispersion: Some(snell::settings::Dispersion::Split),
+            dispersion: Some(snell::options::Dispersion::Split),
             ..Default::default()
         };
         let r = render_with(&s, deep.clone());
@@ -348,7 +348,7 @@ fn physical_dielectrics_conserve_energy_in_a_white_furnace() {
         // Shallow, the energy left inside the sphere is lost: the check can fail.
         let shallow = render_with(
             &s,
-            Overrides {
+            RenderOptions {
                 max_depth: Some(2),
                 ..deep
             },

@@ -12,7 +12,7 @@ use snell::accel::Accel;
 use snell::geometry::{Geometry, Primitive, Ray, Sphere, Transform, spawn_origin, triangle_normal};
 use snell::optics::{cos_transmitted, refract};
 use snell::scene::Scene;
-use snell::settings::{Dispersion, Overrides};
+use snell::options::{Dispersion, RenderOptions};
 use std::path::Path;
 
 /// What a case measured, against what it may be.
@@ -263,7 +263,7 @@ fn furnace(shapes: &str, dispersion: Dispersion, tolerance_deg: f64, size: u32, 
     let s = scene(&text);
     let r = render_with(
         &s,
-        Overrides {
+        RenderOptions {
             dispersion: Some(dispersion),
             dispersion_tolerance: Some(tolerance_deg),
             ..Default::default()
@@ -462,7 +462,7 @@ const CASES: &[Case] = &[
                 let s = Scene::parse(t, Path::new("knot.toml"), &data_dir().join("scenes")).unwrap();
                 let r = render_with(
                     &s,
-                    Overrides {
+                    RenderOptions {
                         width: Some(64),
                         height: Some(48),
                         ..Default::default()
@@ -508,7 +508,7 @@ const CASES: &[Case] = &[
             let run = |d| {
                 render_with(
                     &s,
-                    Overrides {
+                    RenderOptions {
                         dispersion: Some(d),
                         ..Default::default()
                     },
@@ -548,7 +548,7 @@ const CASES: &[Case] = &[
                 Ok(s) => {
                     render_with(
                         &s,
-                        Overrides {
+                        RenderOptions {
                             width: Some(8),
                             height: Some(8),
                             ..Default::default()

@@ -76,7 +76,7 @@ pub fn run(args: &ColourArgs) -> Result<()> {
                 }
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&spaces)?);
+        super::print_stdout(&(serde_json::to_string_pretty(&spaces)? + "\n"))?;
         return Ok(());
     }
     if !(1..=MAX_WAVELENGTHS as u32).contains(&args.wavelengths) {
@@ -117,12 +117,10 @@ pub fn run(args: &ColourArgs) -> Result<()> {
         #[serde(skip_serializing_if = "Option::is_none")]
         reflectance_range: Option<[f32; 2]>,
     }
-    println!(
-        "{}",
-        serde_json::to_string_pretty(&Out {
-            probe: p,
-            reflectance_range
-        })?
-    );
+    let out = Out {
+        probe: p,
+        reflectance_range,
+    };
+    super::print_stdout(&(serde_json::to_string_pretty(&out)? + "\n"))?;
     Ok(())
 }

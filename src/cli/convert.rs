@@ -1,11 +1,13 @@
 //! `snell pov`: an NFF scene in POV-Ray's scene language, for the benchmark against
-//! POV-Ray 3.7 (tests/bench/povray.sh).
+//! POV-Ray 3.7 (tests/bench/povray.py).
 
-use crate::output::write_text_atomically;
+use crate::input::{MAX_SCENE_BYTES, read_text};
+use crate::output::{Target, check_outputs, write_text_atomically};
+use crate::scene::Format;
 use crate::pov::to_pov;
 use crate::scene::nff::Nff;
 use crate::settings::SPD_DEPTH;
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -15,13 +17,20 @@ pub struct PovArgs {
     /// Where to write the POV-Ray scene.
     #[arg(short, long, value_name = "OUT.pov")]
     pub output: PathBuf,
-    /// POV-Ray's max_trace_level, the eye ray being depth 1.
-    #[arg(long, default_value_t = SPD_DEPTH)]
+    /// POV-Ray's max_trace_level, 1 to 256, the eye ray being depth 1.
+    #[arg(long, default_value_t = SPD_DEPTH, value_parser = clap::value_parser!(u32).range(1..=256))]
     pub max_depth: u32,
 }
 
 pub fn run(args: &PovArgs) -> Result<()> {
-    let text = std::fs::read_to_string(&args.scene).with_context(|| format!("cannot read {}", args.scene.display()))?;
+    if Format::of(&args.scene)? != Format::Nff {
+        bail!(
+            "{}: snell pov converts NFF scenes (.nff) only; a TOML scene has no POV-Ray form",
+            args.scene.display()
+        );
+    }
+    check_outputs(&[Target { flag: "-o", path: &args.output }], std::slice::from_ref(&args.scene))?;
+    let text = read_text(&args.scene, MAX_SCENE_BYTES, "a scene")?;
     let nff = Nff::read(&text, &args.scene).context("cannot load the scene")?;
     let pov = to_pov(&nff, args.max_depth);
     write_text_atomically(&args.output, &pov)?;

@@ -1,9 +1,8 @@
 //! `snell generate`: procedural NFF scenes of growing size (src/generate.rs).
 
 use crate::generate::Generator;
-use crate::output::write_text_atomically;
+use crate::output::{Target, check_outputs, write_text_atomically};
 use anyhow::{Result, bail};
-use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -32,9 +31,12 @@ pub fn run(args: &GenerateArgs) -> Result<()> {
             args.kind.primitives(max)
         );
     }
+    if let Some(out) = &args.output {
+        check_outputs(&[Target { flag: "-o", path: out }], &[])?;
+    }
     let text = args.kind.nff(args.depth);
     match &args.output {
-        None => std::io::stdout().lock().write_all(text.as_bytes())?,
+        None => super::print_stdout(&text)?,
         Some(out) => write_text_atomically(out, &text)?,
     }
     Ok(())

@@ -20,7 +20,7 @@ use std::path::PathBuf;
 ///
 /// With no command, renders the built-in room scene to ./snell.exr.
 #[derive(Debug, Parser)]
-#[command(name = "snell", version, about, long_about = None)]
+#[command(name = "snell", version)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -28,16 +28,44 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Render a scene file (TOML, or NFF by its .nff extension; see
-    /// docs/scene-format.md) to an EXR.
+    /// Render a scene file (TOML .toml or NFF .nff; see docs/scene-format.md) to an EXR.
     Render(RenderArgs),
     /// Print, as JSON, the XYZ and RGB of one spectrum through the renderer's own
     /// colour pipeline (docs/radiometry.md), or the output colour spaces' matrices.
     Colour(ColourArgs),
-    /// Write an NFF scene in POV-Ray's scene language (for tests/bench/povray.sh).
+    /// Write an NFF scene in POV-Ray's scene language (for tests/bench/povray.py).
     Pov(PovArgs),
     /// Write a procedural NFF scene (a sphereflake or a Sierpinski tetrahedron).
     Generate(GenerateArgs),
+}
+
+/// The exit code for an error: 130 after a signal, 1 when a file could not be
+/// written after the checks passed (a full disk, say), and 2, as for clap's usage
+/// errors, for every bad input.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    use crate::output::OutputError;
+    for cause in e.chain() {
+        if cause.is::<crate::interrupt::Interrupted>() {
+            return crate::interrupt::EXIT_CODE as u8;
+        }
+        match cause.downcast_ref::<OutputError>() {
+            Some(OutputError::Interrupted(_)) => return crate::interrupt::EXIT_CODE as u8,
+            Some(OutputError::Io { .. } | OutputError::Encode { .. }) => return 1,
+            _ => {}
+        }
+    }
+    2
+}
+
+/// Write `text` to standard output. A reader that has gone (`snell colour … | head`)
+/// is not an error: there is nobody left to tell.
+pub(crate) fn print_stdout(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
 }
 
 /// Run the command line.

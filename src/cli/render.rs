@@ -1,11 +1,15 @@
 //! `snell render`: one scene to one EXR.
 
+use crate::budget::{RayTree, available_memory, image_bytes};
 use crate::colour::ColourSpace;
-use crate::output::{ExrWriter, FilmJsonWriter, ImageInfo, ImageWriter, PngWriter, write_text_atomically};
-use crate::render::render;
-use crate::scene::{Scene, ShadingMode};
-use crate::settings::{Dispersion, Overrides, RenderSettings};
-use crate::spectrum::WavelengthSampling;
+use crate::interrupt::{self, Interrupted};
+use crate::options::{MAX_DEPTH, MAX_THREADS, RenderOptions, STACK_PER_DEPTH};
+use crate::output::{
+    ExrWriter, FilmJsonWriter, ImageInfo, ImageWriter, PngWriter, Target, check_outputs, write_text_atomically,
+};
+use crate::render::render_until;
+use crate::scene::Scene;
+use crate::settings::RenderSettings;
 use crate::stats::Report;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -13,9 +17,12 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// A render whose ray tree may hold more rays than this gets a warning.
+const RAY_WARNING: f64 = 1e10;
+
 #[derive(Debug, Default, clap::Args)]
 pub struct RenderArgs {
-    /// The scene file.
+    /// The scene file: TOML (.toml) or NFF (.nff); see docs/scene-format.md.
     pub scene: PathBuf,
     /// Output EXR [default: the scene's name with .exr, in the current folder].
     #[arg(short, long, value_name = "OUT.exr")]
@@ -23,53 +30,17 @@ pub struct RenderArgs {
     /// Also write an 8-bit sRGB PNG preview here.
     #[arg(long, value_name = "OUT.png")]
     pub preview: Option<PathBuf>,
-    /// Image width in pixels [default: the scene camera's].
-    #[arg(long)]
-    pub width: Option<u32>,
-    /// Image height in pixels [default: the scene camera's].
-    #[arg(long)]
-    pub height: Option<u32>,
-    /// Camera samples per pixel, stratified over the pixel [default: 1].
-    #[arg(long)]
-    pub spp: Option<u32>,
-    /// Wavelengths per camera ray, 1 to 32 [default: 32, or 16 if the scene disperses].
-    #[arg(long)]
-    pub wavelengths: Option<u32>,
-    /// How wavelengths are chosen [default: stratified].
-    #[arg(long, value_enum)]
-    pub wavelength_sampling: Option<WavelengthSampling>,
-    /// Longest path; the camera ray is depth 1 [default: 5].
-    #[arg(long)]
-    pub max_depth: Option<u32>,
-    /// Child rays whose throughput is below this at every wavelength are not cast [default: 1e-4].
-    #[arg(long)]
-    pub cutoff: Option<f64>,
-    /// Shading mode [default: the scene's, else classic].
-    #[arg(long, value_enum)]
-    pub mode: Option<ShadingMode>,
-    /// Worker threads [default: all cores]. The image does not depend on it.
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// Seed of the sample generator [default: 0].
-    #[arg(long)]
-    pub seed: Option<u64>,
+    #[command(flatten)]
+    pub options: RenderOptions,
+    /// Worker threads, 1 to 1024 [default: all cores]. The image does not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_THREADS as i64))]
+    pub threads: Option<u32>,
     /// Output colour space [default: srgb, linear Rec.709 primaries].
     #[arg(long, value_enum)]
     pub colour_space: Option<ColourSpace>,
     /// Also write every pixel's XYZ and RGBA as JSON here (for tests and debugging).
     #[arg(long, value_name = "OUT.json")]
     pub film_json: Option<PathBuf>,
-    /// What a packet does at a dispersive interface [default: adaptive].
-    #[arg(long, value_enum)]
-    pub dispersion: Option<Dispersion>,
-    /// Adaptive dispersion: degrees within which a packet's refracted directions
-    /// stay one ray [default: a quarter of a pixel's angle].
-    #[arg(long, value_name = "DEG")]
-    pub dispersion_tolerance: Option<f64>,
-    /// Follow the SPD procedure: one ray per pixel corner averaged into pixels,
-    /// depth 5, no adaptive cutoff, classic shading.
-    #[arg(long, conflicts_with = "spp")]
-    pub spd: bool,
     /// Print SPD-style statistics on stderr: rays by kind, primitive tests, BVH node
     /// visits, and the input, setup and trace times.
     #[arg(long)]
@@ -84,16 +55,21 @@ pub struct RenderArgs {
 
 /// Render `args.scene`, or the given built-in scene text.
 pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
+    interrupt::install();
     // Validate the flags before any work
-    if args.threads == Some(0) {
-        bail!("--threads must be at least 1");
+    if args.threads.is_some_and(|t| t == 0 || t as usize > MAX_THREADS) {
+        bail!("--threads must be from 1 to {MAX_THREADS}");
     }
     let output = match &args.output {
         Some(o) => o.clone(),
         None => PathBuf::from(args.scene.file_stem().unwrap_or("snell".as_ref())).with_extension("exr"),
     };
-    if output.extension().is_none_or(|e| !e.eq_ignore_ascii_case("exr")) {
+    let has_ext = |p: &Path, ext: &str| p.extension().is_some_and(|e| e.eq_ignore_ascii_case(ext));
+    if !has_ext(&output, "exr") {
         bail!("output {} must end in .exr", output.display());
+    }
+    if let Some(png) = args.preview.as_ref().filter(|p| !has_ext(p, "png")) {
+        bail!("--preview {} must end in .png", png.display());
     }
 
     // Read the scene and build the BVH
@@ -103,37 +79,71 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         None => Scene::load(&args.scene),
     }
     .context("cannot load the scene")?;
-    let overrides = Overrides {
-        width: args.width,
-        height: args.height,
-        spp: args.spp,
-        wavelengths: args.wavelengths,
-        sampling: args.wavelength_sampling,
-        max_depth: args.max_depth,
-        cutoff: args.cutoff,
-        seed: args.seed,
-        mode: args.mode,
-        spd: args.spd,
-        dispersion: args.dispersion,
-        dispersion_tolerance: args.dispersion_tolerance,
-    };
-    let settings = RenderSettings::for_scene(&overrides, &scene)?;
+    let settings = RenderSettings::for_scene(&args.options, &scene)?;
+
+    // Every output must be writable, and none may replace an input or another output
+    let mut targets = vec![Target {
+        flag: if args.output.is_some() { "-o" } else { "the output" },
+        path: &output,
+    }];
+    for (flag, path) in [
+        ("--preview", &args.preview),
+        ("--film-json", &args.film_json),
+        ("--stats-json", &args.stats_json),
+    ] {
+        if let Some(path) = path {
+            targets.push(Target { flag, path });
+        }
+    }
+    check_outputs(&targets, &scene.inputs)?;
+
+    // The image must fit in memory
+    let need = image_bytes(&settings, args.film_json.is_some());
+    if let Some(free) = available_memory().filter(|free| need > *free) {
+        bail!(
+            "a {}x{} image needs about {:.1} GB{}, and {:.1} GB is free; render it smaller (--width, --height) or in parts",
+            settings.width,
+            settings.height,
+            need as f64 / 1e9,
+            if args.film_json.is_some() { " with --film-json" } else { "" },
+            free as f64 / 1e9
+        );
+    }
     let preprocess = pre_start.elapsed();
     if !args.quiet {
         for w in &scene.warnings {
             eprintln!("warning: {w}");
         }
+        let tree = RayTree::bound(&scene, &settings);
+        if tree.total > RAY_WARNING {
+            eprintln!(
+                "warning: this render may trace up to {:.1e} rays ({:.1e} per camera sample: {} children per hit, to depth {}); \
+                 bound it with a smaller --max-depth or a larger --cutoff",
+                tree.total, tree.rays_per_sample, tree.branching, tree.depth
+            );
+        }
     }
 
     // Trace, on the requested number of threads
-    let mut pool = rayon::ThreadPoolBuilder::new();
+    // The recursion takes stack in proportion to the depth.
+    let stack = (1 << 20) + STACK_PER_DEPTH * settings.max_depth.min(MAX_DEPTH) as usize;
+    let mut pool = rayon::ThreadPoolBuilder::new().stack_size(stack);
     if let Some(n) = args.threads {
-        pool = pool.num_threads(n);
+        pool = pool.num_threads(n as usize);
     }
     let pool = pool.build().context("cannot start worker threads")?;
     let bar = progress_bar(settings.height as u64, args.quiet);
-    let rendered = pool.install(|| render(&scene, &settings, &|| bar.inc(1)));
+    let rendered = pool.install(|| render_until(&scene, &settings, &|| bar.inc(1), &interrupt::requested));
     bar.finish_and_clear();
+    let Some(rendered) = rendered else {
+        return Err(Interrupted {
+            kept: format!(
+                "the render was stopped and nothing was written; {} is as it was",
+                output.display()
+            ),
+        }
+        .into());
+    };
 
     // Write the image
     let info = ImageInfo {
@@ -143,12 +153,23 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         colour_space: args.colour_space.unwrap_or_default(),
         scene_weight: rendered.scene_weight,
     };
-    ExrWriter.write(&rendered.film, &info, &output)?;
+    let mut written: Vec<PathBuf> = Vec::new();
+    let mut write = |path: &Path, writer: &dyn ImageWriter| -> Result<()> {
+        writer.write(&rendered.film, &info, path).map_err(|e| match e {
+            crate::output::OutputError::Interrupted(i) if !written.is_empty() => anyhow::Error::new(Interrupted {
+                kept: format!("{}; {} written in full", i.kept, list(&written)),
+            }),
+            e => e.into(),
+        })?;
+        written.push(path.to_owned());
+        Ok(())
+    };
+    write(&output, &ExrWriter)?;
     if let Some(png) = &args.preview {
-        PngWriter.write(&rendered.film, &info, png)?;
+        write(png, &PngWriter)?;
     }
     if let Some(json) = &args.film_json {
-        FilmJsonWriter.write(&rendered.film, &info, json)?;
+        write(json, &FilmJsonWriter)?;
     }
 
     if rendered.nonfinite > 0 {
@@ -197,6 +218,10 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         );
     }
     Ok(())
+}
+
+fn list(paths: &[PathBuf]) -> String {
+    paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
 }
 
 fn progress_bar(rows: u64, quiet: bool) -> ProgressBar {

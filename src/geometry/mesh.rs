@@ -16,14 +16,30 @@ pub struct MeshData {
     pub triangles: Vec<[u32; 3]>,
 }
 
-/// Load every model in an OBJ file as one mesh.
-pub fn load_obj(path: &Path) -> Result<MeshData, tobj::LoadError> {
+/// Why an OBJ mesh could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    #[error(transparent)]
+    Read(#[from] crate::input::InputError),
+    #[error("not a valid OBJ file: {0}")]
+    Obj(#[from] tobj::LoadError),
+}
+
+/// Load every model in an OBJ file as one mesh (its materials are not read).
+pub fn load_obj(path: &Path) -> Result<MeshData, MeshError> {
+    let bytes = crate::input::read_bytes(path, crate::input::MAX_MESH_BYTES, "a mesh")?;
+    Ok(parse_obj(&bytes)?)
+}
+
+/// Every model in OBJ text as one mesh.
+pub fn parse_obj(bytes: &[u8]) -> Result<MeshData, tobj::LoadError> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
-    let (models, _materials) = tobj::load_obj(path, &options)?;
+    let no_materials = |_: &Path| Ok((Vec::new(), Default::default()));
+    let (models, _materials) = tobj::load_obj_buf(&mut std::io::Cursor::new(bytes), &options, no_materials)?;
     let mut mesh = MeshData::default();
     for model in models {
         let m = model.mesh;

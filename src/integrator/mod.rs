@@ -9,15 +9,17 @@
 //!   with a constant index it stays whole. Rays carry the stack of media they are
 //!   in (src/media.rs), which absorb by Beer–Lambert.
 //! - A child is cast only while some wavelength's path throughput β (the product of
-//!   the K_S and K_T on the way) is at least the cutoff: the seed's "divide the
+//!   the K_S and K_T on the way) is at least the cutoff: the classic "divide the
 //!   cutoff by K_S (or K_T)" rule, written as a product.
 //! - S_L multiplies the K_T of every surface a shadow ray crosses; an opaque one ends it.
 
 use crate::geometry::{Cross, Ray, SurfaceHit, spawn_origin};
 use crate::media::Media;
 use crate::optics::reflect;
-use crate::scene::{Incident, Material, Scene, ShadingMode};
-use crate::settings::{Dispersion, RenderSettings};
+use crate::options::ShadingMode;
+use crate::scene::{Incident, Material, Scene};
+use crate::options::Dispersion;
+use crate::settings::RenderSettings;
 use crate::spectrum::{
     Emitters, SampledSpectrum, Spectrum, Tabulated, TabulatedIor, WavelengthSampler, WavelengthSampling, Wavelengths,
 };
@@ -31,6 +33,10 @@ mod dielectric;
 /// Shadow rays stop this fraction short of a point light, so the light's own
 /// position is never counted as a blocker.
 const SHADOW_EPSILON: f32 = 1e-4;
+
+/// A ray that crosses this many surfaces of nested media without reaching a real one
+/// is taken as lost (it carries no light).
+const MAX_CROSSINGS: u32 = 1 << 20;
 
 /// False only in the benchmark build that measures what dispersion support costs.
 const DISPERSION: bool = !cfg!(feature = "bench-no-dispersion");
@@ -124,13 +130,18 @@ impl<'a> Integrator<'a> {
             None => (self.background.get(wl), false),
             Some(hit) => {
                 counts.camera_hits += 1;
-                (self.shade(ray, &hit, 1, &beta, wl, Media::AIR, counts), true)
+                // In air every surface is a real interface (never a nested one).
+                let side = self.interface(&hit, ray.d.dot(hit.ng) < 0.0, Media::AIR, wl);
+                (self.shade(ray, &hit, side, 1, &beta, wl, Media::AIR, counts), true)
             }
         }
     }
 
     /// Radiance arriving along `ray`, which travels through `media`: Beer–Lambert
-    /// absorption of the innermost medium over the distance to the hit.
+    /// absorption of the innermost medium over the distance to the hit. Surfaces of a
+    /// nested medium are no optical interface: the ray goes straight on through them,
+    /// in a loop (not a recursion, so a thousand nested shells take no stack), and
+    /// they do not count against the depth.
     #[allow(clippy::too_many_arguments)]
     fn trace(
         &self,
@@ -141,20 +152,42 @@ impl<'a> Integrator<'a> {
         media: Media,
         counts: &mut RayCounts,
     ) -> SampledSpectrum {
-        let hit = self.scene.accel.closest_hit_counted(ray, f32::INFINITY, counts);
-        let absorbing = media
-            .top(&self.scene.materials)
-            .map(|m| &self.materials[m as usize].absorption)
-            .filter(|a| !a.is_zero());
-        match (hit, absorbing) {
-            (None, None) => self.background.get(wl),
-            (None, Some(_)) => SampledSpectrum::ZERO, // an endless absorbing path
-            (Some(hit), None) => self.shade(ray, &hit, depth, beta, wl, media, counts),
-            (Some(hit), Some(sigma)) => {
-                let att = (sigma.get(wl) * -hit.t).exp();
-                att * self.shade(ray, &hit, depth, &(*beta * att), wl, media, counts)
+        let (mut ray, mut media) = (*ray, media);
+        let mut att: Option<SampledSpectrum> = None;
+        for _ in 0..MAX_CROSSINGS {
+            let hit = self.scene.accel.closest_hit_counted(&ray, f32::INFINITY, counts);
+            let absorbing = media
+                .top(&self.scene.materials)
+                .map(|m| &self.materials[m as usize].absorption)
+                .filter(|a| !a.is_zero());
+            let Some(hit) = hit else {
+                return match (absorbing, att) {
+                    (Some(_), _) => SampledSpectrum::ZERO, // an endless absorbing path
+                    (None, None) => self.background.get(wl),
+                    (None, Some(a)) => a * self.background.get(wl),
+                };
+            };
+            if let Some(sigma) = absorbing {
+                let a = (sigma.get(wl) * -hit.t).exp();
+                att = Some(att.map_or(a, |t| t * a));
+            }
+            let front = ray.d.dot(hit.ng) < 0.0;
+            match self.interface(&hit, front, media, wl) {
+                Side::Nested(inner) => {
+                    counts.refraction += 1;
+                    let ng = if front { hit.ng } else { -hit.ng };
+                    ray = Ray::new(spawn_origin(hit.p, hit.p_error, ng, ray.d), ray.d);
+                    media = inner;
+                }
+                side => {
+                    return match att {
+                        None => self.shade(&ray, &hit, side, depth, beta, wl, media, counts),
+                        Some(a) => a * self.shade(&ray, &hit, side, depth, &(*beta * a), wl, media, counts),
+                    };
+                }
             }
         }
+        SampledSpectrum::ZERO
     }
 
     /// A child whose throughput is below the cutoff at every wavelength is not cast.
@@ -169,6 +202,7 @@ impl<'a> Integrator<'a> {
         &self,
         ray: &Ray,
         hit: &SurfaceHit,
+        side: Side,
         depth: u32,
         beta: &SampledSpectrum,
         wl: &Wavelengths,
@@ -184,15 +218,10 @@ impl<'a> Integrator<'a> {
         let (ng, ns) = if front { (hit.ng, hit.ns) } else { (-hit.ng, -hit.ns) };
         let at = Local { hit, d: ray.d, ng, ns };
 
-        // The media on the two sides of a transmissive surface. A surface of a medium
-        // nested inside one of higher priority is not there optically: the ray goes on.
-        let interface = match self.interface(hit, front, media, wl) {
-            Side::Opaque => None,
-            Side::Nested(inner) => {
-                counts.refraction += 1;
-                let origin = spawn_origin(hit.p, hit.p_error, ng, ray.d);
-                return self.trace(&Ray::new(origin, ray.d), depth, beta, wl, inner, counts);
-            }
+        // The media on the two sides of a transmissive surface (never a nested one:
+        // `trace` goes on through those).
+        let interface = match side {
+            Side::Opaque | Side::Nested(_) => None,
             Side::Interface(i) => Some(i),
         };
 

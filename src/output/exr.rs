@@ -83,12 +83,7 @@ impl ImageWriter for ExrWriter {
             .map_err(|e| encode(e.to_string()))?;
         let mut bytes = bytes.into_inner();
         sort_header_attributes(&mut bytes).map_err(|m| encode(m.into()))?;
-        write_atomically(out, |tmp| {
-            std::fs::write(tmp, &bytes).map_err(|source| OutputError::Io {
-                path: out.to_owned(),
-                source,
-            })
-        })
+        write_atomically(out, &bytes)
     }
 }
 

@@ -1,5 +1,6 @@
 //! Image files: one module per format, behind one small trait. Every writer goes
-//! through [`write_atomically`], so a failed write never leaves a partial file.
+//! through [`write_atomically`], so a failed or interrupted write never leaves a
+//! partial file, and [`check_outputs`] refuses a bad path before any work.
 
 mod exr;
 mod json;
@@ -12,7 +13,7 @@ pub use self::png::PngWriter;
 use crate::film::Film;
 use crate::settings::RenderSettings;
 use std::io;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// What an image file records about how it was made.
 #[derive(Clone, Debug)]
@@ -37,43 +38,157 @@ pub trait ImageWriter {
 pub enum OutputError {
     #[error("cannot write {}", path.display())]
     Io {
-        path: std::path::PathBuf,
+        path: PathBuf,
         #[source]
         source: io::Error,
     },
     #[error("cannot encode {}: {message}", path.display())]
-    Encode { path: std::path::PathBuf, message: String },
+    Encode { path: PathBuf, message: String },
+    /// An output path refused before any work: see [`check_outputs`].
+    #[error("{flag} {}: {why}", path.display())]
+    Refused {
+        flag: &'static str,
+        path: PathBuf,
+        why: String,
+    },
+    #[error(transparent)]
+    Interrupted(#[from] crate::interrupt::Interrupted),
+}
+
+/// One file a command will write, and the flag that named it (for messages).
+#[derive(Clone, Debug)]
+pub struct Target<'a> {
+    pub flag: &'static str,
+    pub path: &'a Path,
+}
+
+/// Check, before any work, that every target can be written: its folder exists and
+/// takes a new file (tried by creating and removing one), the path is not a folder,
+/// and it is not one of `inputs` or another target (compared as files, so a link or
+/// a second spelling of the same path is caught).
+pub fn check_outputs(targets: &[Target], inputs: &[PathBuf]) -> Result<(), OutputError> {
+    let mut seen: Vec<(PathBuf, &Target)> = Vec::new();
+    for t in targets {
+        let refuse = |why: String| OutputError::Refused {
+            flag: t.flag,
+            path: t.path.to_owned(),
+            why,
+        };
+        let (dir, name) = split(t.path).ok_or_else(|| refuse("this is not a file name".into()))?;
+        match std::fs::metadata(t.path) {
+            Ok(m) if m.is_dir() => return Err(refuse("this is a folder; give a file name in it".into())),
+            Ok(m) if !m.is_file() => return Err(refuse("this is not a regular file; snell writes only files".into())),
+            _ => {}
+        }
+        for input in inputs {
+            if same_file::is_same_file(t.path, input).unwrap_or(false) {
+                return Err(refuse(format!(
+                    "this is the input {}; writing it would replace it, so give another path",
+                    input.display()
+                )));
+            }
+        }
+        let folder = std::fs::canonicalize(&dir).map_err(|e| {
+            refuse(format!(
+                "the folder {} cannot be used ({e}); create it first",
+                dir.display()
+            ))
+        })?;
+        let full = folder.join(&name);
+        for (other, o) in &seen {
+            let same = *other == full || same_file::is_same_file(t.path, o.path).unwrap_or(false);
+            if same {
+                return Err(refuse(format!("{} writes this file too; give each output its own path", o.flag)));
+            }
+        }
+        let probe = temporary_path(&dir, &name.to_string_lossy(), "probe");
+        match std::fs::OpenOptions::new().write(true).create_new(true).open(&probe) {
+            Ok(_) => {
+                let _ = std::fs::remove_file(&probe);
+            }
+            Err(e) => return Err(refuse(format!("cannot create a file in {} ({e})", dir.display()))),
+        }
+        seen.push((full, t));
+    }
+    Ok(())
+}
+
+/// The folder and file name of `out`; None if it names no file (`..`, `/`).
+fn split(out: &Path) -> Option<(PathBuf, std::ffi::OsString)> {
+    let name = out.file_name()?.to_owned();
+    let dir = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+        .to_owned();
+    Some((dir, name))
+}
+
+fn temporary_path(dir: &Path, name: &str, what: &str) -> PathBuf {
+    dir.join(format!(".{name}.{}.{what}", std::process::id()))
 }
 
 /// Write `text` to `out` atomically (through [`write_atomically`]).
 pub fn write_text_atomically(out: &Path, text: &str) -> Result<(), OutputError> {
-    write_atomically(out, |tmp| {
-        std::fs::write(tmp, text).map_err(|source| OutputError::Io {
-            path: out.to_owned(),
-            source,
-        })
-    })
+    write_atomically(out, text.as_bytes())
 }
 
-/// Write through a temporary file beside `out`, then rename it into place.
-pub fn write_atomically(out: &Path, write: impl FnOnce(&Path) -> Result<(), OutputError>) -> Result<(), OutputError> {
-    let dir = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = out
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{name}.{}.partial", std::process::id()));
-    let result = write(&tmp).and_then(|()| {
-        std::fs::rename(&tmp, out).map_err(|source| OutputError::Io {
-            path: out.to_owned(),
-            source,
-        })
-    });
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+/// Write `bytes` to `out` atomically and durably: into a new temporary file beside
+/// it, flushed to disk, then renamed over `out`, and the folder flushed, so that
+/// `out` is always either the old file or the whole new one. A signal before the
+/// rename (see [`crate::interrupt`]) abandons the write and leaves `out` as it was.
+pub fn write_atomically(out: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    use std::io::Write;
+    let io = |source| OutputError::Io {
+        path: out.to_owned(),
+        source,
+    };
+    let (dir, name) = split(out).ok_or_else(|| io(io::Error::other("not a file name")))?;
+    let tmp = crate::interrupt::Temporary::new(temporary_path(&dir, &name.to_string_lossy(), "partial"));
+    let mut file = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&tmp.0)
+        .map_err(io)?;
+    file.write_all(bytes).map_err(io)?;
+    file.sync_all().map_err(io)?;
+    drop(file);
+    test_pause();
+    if crate::interrupt::requested() {
+        return Err(crate::interrupt::Interrupted {
+            kept: format!("{} was not written; any file there before is as it was", out.display()),
+        }
+        .into());
     }
-    result
+    std::fs::rename(&tmp.0, out).map_err(io)?;
+    tmp.persisted();
+    sync_folder(&dir).map_err(io)
+}
+
+/// Flush a folder's entries (the rename) to disk. Not possible on every platform;
+/// there the rename alone is what is promised.
+fn sync_folder(dir: &Path) -> io::Result<()> {
+    #[cfg(unix)]
+    {
+        std::fs::File::open(dir)?.sync_all()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = dir;
+        Ok(())
+    }
+}
+
+/// For the interruption tests only: `SNELL_TEST_PAUSE_BEFORE_RENAME_MS` holds a
+/// finished temporary file open that long, so a test can send its signal then.
+fn test_pause() {
+    if let Some(ms) = std::env::var("SNELL_TEST_PAUSE_BEFORE_RENAME_MS")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+    {
+        let until = std::time::Instant::now() + std::time::Duration::from_millis(ms.min(60_000));
+        while std::time::Instant::now() < until && !crate::interrupt::requested() {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+    }
 }

@@ -14,23 +14,20 @@ impl ImageWriter for PngWriter {
             .iter()
             .flat_map(|px| px.map(|v| (srgb_encode(v) * 255.0 + 0.5) as u8))
             .collect();
-        write_atomically(out, |tmp| {
-            let io = |source| OutputError::Io {
-                path: out.to_owned(),
-                source,
-            };
-            let file = std::fs::File::create(tmp).map_err(io)?;
-            let mut enc = png::Encoder::new(std::io::BufWriter::new(file), film.width, film.height);
+        let encode = |e: png::EncodingError| OutputError::Encode {
+            path: out.to_owned(),
+            message: e.to_string(),
+        };
+        let mut file = Vec::new();
+        {
+            let mut enc = png::Encoder::new(&mut file, film.width, film.height);
             enc.set_color(png::ColorType::Rgb);
             enc.set_depth(png::BitDepth::Eight);
             enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-            let encode = |e: png::EncodingError| OutputError::Encode {
-                path: out.to_owned(),
-                message: e.to_string(),
-            };
             let mut w = enc.write_header().map_err(encode)?;
             w.write_image_data(&bytes).map_err(encode)?;
-            w.finish().map_err(encode)
-        })
+            w.finish().map_err(encode)?;
+        }
+        write_atomically(out, &file)
     }
 }

@@ -27,6 +27,8 @@ struct Ctx<'a> {
     text: &'a str,
     path: &'a Path,
     base: &'a Path,
+    /// Every file read on the way (meshes, spectrum tables).
+    inputs: std::cell::RefCell<Vec<PathBuf>>,
 }
 
 impl Ctx<'_> {
@@ -42,13 +44,21 @@ impl Ctx<'_> {
         }
     }
 
+    /// The path of a file the scene names, recorded as one of its inputs.
     fn resolve(&self, relative: &str) -> PathBuf {
-        self.base.join(relative)
+        let path = self.base.join(relative);
+        self.inputs.borrow_mut().push(path.clone());
+        path
     }
 }
 
 pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, SceneError> {
-    let ctx = Ctx { text, path, base };
+    let ctx = Ctx {
+        text,
+        path,
+        base,
+        inputs: Default::default(),
+    };
     // Parse and type-check the file
     let file: SceneFile = toml::from_str(text).map_err(|e| SceneError::Syntax {
         path: path.to_owned(),
@@ -126,7 +136,6 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
     let name = path
         .file_name()
         .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
-    let mode = file.render.mode.unwrap_or_default();
     Ok(Scene {
         name,
         camera,
@@ -135,8 +144,8 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
         background,
         ambient,
         accel,
-        defaults: file.render,
-        mode,
+        render: file.render,
+        inputs: ctx.inputs.take(),
         times: super::LoadTimes {
             setup,
             ..Default::default()
@@ -157,6 +166,7 @@ pub fn parse_spectrum(text: &str, kind: SpectrumKind, base: &Path) -> Result<Spe
         text,
         path: Path::new("<spectrum>"),
         base,
+        inputs: Default::default(),
     };
     spectrum(&ctx, &one.s, kind)
 }
@@ -186,29 +196,51 @@ fn spectrum(ctx: &Ctx, def: &SpectrumDef, kind: SpectrumKind) -> Result<Spectrum
     })
 }
 
-/// A spectrum CSV: `nm,value` rows; `#` comments and a header line are skipped.
+/// A spectrum CSV file (see [`parse_spectrum_csv`]).
 fn read_spectrum_csv(path: &Path) -> Result<Vec<(f64, f64)>, String> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| format!("cannot read spectrum file {}: {e}", path.display()))?;
+    let text = crate::input::read_text(path, crate::input::MAX_TABLE_BYTES, "a spectrum table")
+        .map_err(|e| format!("cannot read spectrum file: {e}"))?;
+    parse_spectrum_csv(&text, path)
+}
+
+/// A spectrum CSV: `nm,value` rows, `#` comments and blank lines skipped. The first
+/// row may be a header, if every field of it starts with a letter (`nm,value`,
+/// `wavelength,S`); any other row that is not two numbers is an error at its line
+/// and column. Values must be finite in f32, the type they are used in.
+pub fn parse_spectrum_csv(text: &str, path: &Path) -> Result<Vec<(f64, f64)>, String> {
     let mut samples = Vec::new();
+    let mut first = true;
     for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
+        let trimmed = line.trim();
+        if trimmed.is_empty() || trimmed.starts_with('#') {
             continue;
         }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        let parsed: Option<Vec<f64>> = fields.iter().map(|f| f.parse::<f64>().ok()).collect();
-        match parsed.as_deref() {
-            Some([nm, v]) if nm.is_finite() && v.is_finite() && *v >= 0.0 => samples.push((*nm, *v)),
-            None if samples.is_empty() => continue, // a header line
-            _ => {
-                return Err(format!(
-                    "{}:{}: expected `nm,value` with a finite value at least 0",
-                    path.display(),
-                    i + 1
-                ));
-            }
+        let header = first && trimmed.split(',').all(|f| f.trim().starts_with(|c: char| c.is_alphabetic()));
+        first = false;
+        if header {
+            continue;
         }
+        let at = |field: &str| {
+            let col = field.as_ptr() as usize - line.as_ptr() as usize;
+            format!("{}:{}:{}", path.display(), i + 1, line[..col].chars().count() + 1)
+        };
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != 2 {
+            return Err(format!(
+                "{}: expected two fields, `nm,value`, found {}",
+                at(fields[0]),
+                fields.len()
+            ));
+        }
+        let number = |f: &str, what: &str, ok: fn(f64) -> bool| -> Result<f64, String> {
+            match f.parse::<f64>() {
+                Ok(v) if v.is_finite() && v.abs() <= f32::MAX as f64 && ok(v) => Ok(v),
+                _ => Err(format!("{}: expected {what}, found `{f}`", at(f))),
+            }
+        };
+        let nm = number(fields[0], "a wavelength in nm, a finite number", |_| true)?;
+        let v = number(fields[1], "a finite value at least 0", |v| v >= 0.0)?;
+        samples.push((nm, v));
     }
     check_samples(&samples, "spectrum file").map_err(|m| format!("{}: {m}", path.display()))?;
     Ok(samples)

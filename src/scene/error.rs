@@ -29,12 +29,11 @@ impl std::fmt::Display for Location {
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     /// The scene file could not be read.
-    #[error("cannot read scene file {}", path.display())]
-    Read {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Read(#[from] crate::input::InputError),
+    /// A file that is not in a format snell reads.
+    #[error("{}: {why}; snell reads TOML scenes (.toml, docs/scene-format.md) and NFF scenes (.nff)", path.display())]
+    Unsupported { path: PathBuf, why: String },
     /// The file is not valid TOML, or a value has the wrong type or range.
     #[error("{}:{at}: {message}", path.display())]
     Syntax {
@@ -59,6 +58,6 @@ pub enum SceneError {
         at: Location,
         mesh: PathBuf,
         #[source]
-        source: tobj::LoadError,
+        source: crate::geometry::MeshError,
     },
 }

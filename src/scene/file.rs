@@ -3,7 +3,7 @@
 //! docs/scene-format.md documents every key; `scene::build` turns these into a
 //! validated [`Scene`](super::Scene).
 
-use crate::spectrum::{Illuminant, WavelengthSampling};
+use crate::spectrum::Illuminant;
 use serde::Deserialize;
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use std::collections::BTreeMap;
@@ -71,7 +71,7 @@ pub type Vec3Def = [Real; 3];
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
     #[serde(default)]
-    pub render: RenderDef,
+    pub render: crate::options::RenderOptions,
     pub camera: CameraDef,
     pub background: Option<SpectrumDef>,
     #[serde(default)]
@@ -80,33 +80,6 @@ pub struct SceneFile {
     pub lights: Vec<Spanned<LightDef>>,
     #[serde(default)]
     pub shapes: Vec<Spanned<ShapeDef>>,
-}
-
-/// Defaults for the render settings; command-line flags override them.
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RenderDef {
-    pub spp: Option<u32>,
-    pub wavelengths: Option<u32>,
-    pub wavelength_sampling: Option<WavelengthSampling>,
-    pub max_depth: Option<u32>,
-    pub cutoff: Option<NonNegative>,
-    pub mode: Option<ShadingMode>,
-    pub seed: Option<u64>,
-    pub dispersion: Option<crate::settings::Dispersion>,
-    /// Degrees.
-    pub dispersion_tolerance: Option<NonNegative>,
-}
-
-/// Which form of the shading equation to evaluate (docs/shading.md).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "snake_case")]
-pub enum ShadingMode {
-    /// The seed formula as written, as the course's .ray and NFF scenes expect.
-    #[default]
-    Classic,
-    /// Energy-conserving: K_D/π, normalised Phong, Fresnel dielectrics.
-    Physical,
 }
 
 #[derive(Debug, Deserialize)]

@@ -1,4 +1,4 @@
-//! Materials: the terms of the seed's shading equation, each a spectrum.
+//! Materials: the terms of the Whitted shading equation, each a spectrum.
 //!
 //! Scene syntax (every key optional):
 //! ```toml

@@ -13,11 +13,11 @@ pub mod nff;
 pub use build::{SpectrumKind, parse_spectrum};
 pub use camera::Camera;
 pub use error::{Location, SceneError};
-pub use file::{RenderDef, ShadingMode};
 pub use light::{Falloff, Incident, Light, LightShape};
 pub use material::Material;
 
 use crate::accel::Accel;
+use crate::options::RenderOptions;
 use crate::spectrum::Spectrum;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -36,11 +36,13 @@ pub struct Scene {
     /// Σ_L I_L^A: every light's ambient spectrum, summed.
     pub ambient: Spectrum,
     pub accel: Accel,
-    /// Render settings the file asks for; command-line flags override them.
-    pub defaults: RenderDef,
-    pub mode: ShadingMode,
+    /// Render options the file asks for; command-line flags override them.
+    pub render: RenderOptions,
     /// How long reading the file and building the BVH took.
     pub times: LoadTimes,
+    /// Every file the scene was read from: the scene file first (when there is one),
+    /// then the meshes and tables it names. No output may replace one of these.
+    pub inputs: Vec<std::path::PathBuf>,
     /// What was read but left out (degenerate polygons, say), for the user to see.
     pub warnings: Vec<String>,
 }
@@ -64,11 +66,23 @@ pub enum Format {
 }
 
 impl Format {
-    /// The format of `path` by its extension: `.nff` is NFF, anything else TOML.
-    pub fn of(path: &Path) -> Format {
-        match path.extension().and_then(|e| e.to_str()) {
-            Some(e) if e.eq_ignore_ascii_case("nff") => Format::Nff,
-            _ => Format::Toml,
+    /// The format of `path` by its extension: `.nff` is NFF, `.toml` TOML; any other
+    /// extension is refused with a message that says which formats are read.
+    pub fn of(path: &Path) -> Result<Format, SceneError> {
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        if ext.eq_ignore_ascii_case("nff") {
+            Ok(Format::Nff)
+        } else if ext.eq_ignore_ascii_case("toml") {
+            Ok(Format::Toml)
+        } else {
+            Err(SceneError::Unsupported {
+                path: path.to_owned(),
+                why: match ext.to_ascii_lowercase().as_str() {
+                    "ray" => "the .ray format is not read yet".into(),
+                    "" => "the file has no extension".into(),
+                    e => format!("the .{e} extension is not a scene format"),
+                },
+            })
         }
     }
 }
@@ -77,14 +91,13 @@ impl Scene {
     /// Read and validate a scene file. Relative paths in it are relative to its folder.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let start = Instant::now();
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
+        let format = Format::of(path)?;
+        let text = crate::input::read_text(path, crate::input::MAX_SCENE_BYTES, "a scene")?;
         let read = start.elapsed();
         let base = path.parent().unwrap_or(Path::new("."));
-        let mut scene = Scene::parse_format(&text, Format::of(path), path, base)?;
+        let mut scene = Scene::parse_format(&text, format, path, base)?;
         scene.times.input += read;
+        scene.inputs.insert(0, path.to_owned());
         Ok(scene)
     }
 

@@ -23,7 +23,8 @@ use snell::ior::{Ior, LAMBDA_D};
 use snell::render::render;
 use snell::sampler::{SampleRng, strata};
 use snell::scene::Scene;
-use snell::settings::{Dispersion, Overrides, RenderSettings};
+use snell::options::{Dispersion, RenderOptions};
+use snell::settings::RenderSettings;
 use snell::spectrum::{Wavelengths, cie_y_integral, cmf_at};
 use std::path::Path;
 
@@ -38,8 +39,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 const W: u32 = 160;
 const H: u32 = 120;
 
-fn overrides(spp: u32, dispersion: Dispersion) -> Overrides {
-    Overrides {
+fn overrides(spp: u32, dispersion: Dispersion) -> RenderOptions {
+    RenderOptions {
         width: Some(W),
         height: Some(H),
         spp: Some(spp),
@@ -114,7 +115,7 @@ fn main() {
         // Renders of the dispersive scene alternate with renders of the constant-index
         // one, so that both see the same machine; the ratio is the median of the
         // ratios of each pair, the time the median time.
-        let time = |o: &Overrides| {
+        let time = |o: &RenderOptions| {
             let set = RenderSettings::for_scene(o, &scene).unwrap();
             let mut c = o.clone();
             c.dispersion = Some(Dispersion::Adaptive);

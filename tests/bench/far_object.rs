@@ -7,7 +7,8 @@
 
 use snell::render::render;
 use snell::scene::Scene;
-use snell::settings::{Overrides, RenderSettings};
+use snell::options::RenderOptions;
+use snell::settings::RenderSettings;
 use std::path::Path;
 
 fn main() {
@@ -18,7 +19,7 @@ fn main() {
         format!("{knot}\n[[shapes]]\ntype = \"sphere\"\ncenter = [0, 0, -1e6]\nradius = 1\nmaterial = \"floor\"\n");
     let time = |text: &str| {
         let scene = Scene::parse(text, Path::new("knot.toml"), &scenes).unwrap();
-        let o = Overrides {
+        let o = RenderOptions {
             width: Some(320),
             height: Some(240),
             ..Default::default()

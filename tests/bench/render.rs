@@ -8,7 +8,8 @@
 use snell::geometry::Ray;
 use snell::render::render;
 use snell::scene::{DEFAULT_SCENE, Scene};
-use snell::settings::{Overrides, RenderSettings};
+use snell::options::RenderOptions;
+use snell::settings::RenderSettings;
 use std::path::Path;
 use std::time::Instant;
 
@@ -41,7 +42,7 @@ fn bumpy_mesh_obj() -> String {
 struct Case {
     name: &'static str,
     scene: Scene,
-    overrides: Overrides,
+    overrides: RenderOptions,
 }
 
 fn main() {
@@ -102,12 +103,12 @@ fn main() {
         Case {
             name: "default scene (room, spp 4, depth 5)",
             scene: load(DEFAULT_SCENE),
-            overrides: Overrides::default(),
+            overrides: RenderOptions::default(),
         },
         Case {
             name: "simple: room, depth 1 (camera + shadow rays)",
             scene: load(DEFAULT_SCENE),
-            overrides: Overrides {
+            overrides: RenderOptions {
                 max_depth: Some(1),
                 ..Default::default()
             },
@@ -115,7 +116,7 @@ fn main() {
         Case {
             name: "simple, 16 wavelengths",
             scene: load(DEFAULT_SCENE),
-            overrides: Overrides {
+            overrides: RenderOptions {
                 max_depth: Some(1),
                 wavelengths: Some(16),
                 ..Default::default()
@@ -124,7 +125,7 @@ fn main() {
         Case {
             name: "sphere on a plane, 1 light, spp 4",
             scene: load(sphere_scene),
-            overrides: Overrides {
+            overrides: RenderOptions {
                 spp: Some(4),
                 ..Default::default()
             },
@@ -132,7 +133,7 @@ fn main() {
         Case {
             name: "sphere on a plane, 16 wavelengths",
             scene: load(sphere_scene),
-            overrides: Overrides {
+            overrides: RenderOptions {
                 spp: Some(4),
                 wavelengths: Some(16),
                 ..Default::default()
@@ -141,7 +142,7 @@ fn main() {
         Case {
             name: "100,352-triangle mesh, spp 4",
             scene: load(&mesh_scene),
-            overrides: Overrides {
+            overrides: RenderOptions {
                 spp: Some(4),
                 ..Default::default()
             },

@@ -9,7 +9,8 @@
 use snell::colour::delta_e2000;
 use snell::render::render;
 use snell::scene::Scene;
-use snell::settings::{Overrides, RenderSettings};
+use snell::options::RenderOptions;
+use snell::settings::RenderSettings;
 use snell::spectrum::WavelengthSampling;
 use std::path::Path;
 
@@ -37,12 +38,12 @@ fn main() {
     for (name, text) in &scenes {
         let scene = Scene::parse(text, Path::new("bench.toml"), &data).unwrap();
         let run = |mode, n: u32, spp: u32, seed: u64| {
-            let o = Overrides {
+            let o = RenderOptions {
                 width: Some(w),
                 height: Some(h),
                 spp: Some(spp),
                 wavelengths: Some(n),
-                sampling: Some(mode),
+                wavelength_sampling: Some(mode),
                 seed: Some(seed),
                 ..Default::default()
             };

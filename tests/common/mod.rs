@@ -4,7 +4,8 @@ use glam::Vec3A;
 use snell::geometry::MeshData;
 use snell::render::{Rendered, render};
 use snell::scene::Scene;
-use snell::settings::{Overrides, RenderSettings};
+use snell::options::RenderOptions;
+use snell::settings::RenderSettings;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -22,11 +23,11 @@ pub fn scene(text: &str) -> Scene {
 }
 
 /// Settings for `scene` with the given overrides.
-pub fn settings(scene: &Scene, o: Overrides) -> RenderSettings {
+pub fn settings(scene: &Scene, o: RenderOptions) -> RenderSettings {
     RenderSettings::for_scene(&o, scene).expect("valid test settings")
 }
 
-pub fn render_with(scene: &Scene, o: Overrides) -> Rendered {
+pub fn render_with(scene: &Scene, o: RenderOptions) -> Rendered {
     let s = settings(scene, o);
     render(scene, &s, &|| {})
 }

@@ -5,7 +5,6 @@ use super::{Nff, Object, Surface};
 use crate::accel::Accel;
 use crate::geometry::{Cone, Geometry, Primitive, Sphere, Transform};
 use crate::ior::Ior;
-use crate::scene::file::RenderDef;
 use crate::scene::{Falloff, Light, LightShape, LoadTimes, Material, Scene, SceneError};
 use crate::spectrum::{Spectrum, rgb_illuminant, rgb_reflectance};
 use glam::Vec3A;
@@ -115,8 +114,8 @@ pub(super) fn lower(nff: Nff, path: &Path) -> Result<Scene, SceneError> {
         background,
         ambient,
         accel,
-        defaults: RenderDef::default(),
-        mode: Default::default(),
+        render: Default::default(),
+        inputs: Vec::new(),
         times: LoadTimes {
             setup,
             ..Default::default()
