@@ -74,10 +74,26 @@ impl Ior {
     }
 
     /// The smallest n over the visible range (for validation).
+    ///
+    /// NaN if n is not a finite number somewhere in the range: a Sellmeier model
+    /// whose n² goes negative, or one with a pole (λ² = Cᵢ) in it. Sampled every
+    /// 0.25 nm, and at each pole, in the f32 the renderer evaluates n in.
     pub fn min_visible(&self) -> f64 {
-        (360..=830)
-            .map(|l| self.eval_f64(l as f64))
-            .fold(f64::INFINITY, f64::min)
+        if let Ior::Sellmeier(terms) = self {
+            let in_range = |c: f64| c > 0.0 && (0.36..=0.83).contains(&c.sqrt());
+            if terms.iter().any(|(b, c)| *b != 0.0 && in_range(*c)) {
+                return f64::NAN;
+            }
+        }
+        let mut min = f64::INFINITY;
+        for i in 0..=(470 * 4) {
+            let n = self.eval(360.0 + i as f32 * 0.25) as f64;
+            if !n.is_finite() {
+                return f64::NAN;
+            }
+            min = min.min(n);
+        }
+        min
     }
 }
 

@@ -10,8 +10,10 @@ use serde::de::{Deserialize, Deserializer, Error as _};
 /// The longest path, counting the camera ray as depth 1. Each level of the recursion
 /// takes stack; render threads get a stack sized for this many ([`STACK_PER_DEPTH`]).
 pub const MAX_DEPTH: u32 = 1000;
-/// Stack reserved per level of the recursion: about four times what one level was
-/// measured to use (tests/reliability.rs renders a mirror box at [`MAX_DEPTH`]).
+/// Stack reserved per level of the recursion: over five times what one level was
+/// measured to use (a mirror box at depth 1000 overflows 1 MiB + 2 KiB per level and
+/// renders in 1 MiB + 3 KiB per level; tests/reliability.rs renders it and a trap of
+/// total internal reflection at [`MAX_DEPTH`]).
 pub const STACK_PER_DEPTH: usize = 16 << 10;
 /// The most camera samples per pixel.
 pub const MAX_SPP: u32 = 1 << 20;

@@ -11,6 +11,12 @@ fn mix(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// A number in [0, 1) that depends only on `key`, for deterministic tie-breaking.
+#[inline]
+pub fn unit_hash(key: u64) -> f32 {
+    (mix(key.wrapping_add(0x9e37_79b9_7f4a_7c15)) >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+}
+
 /// A stream of uniform numbers for one pixel sample.
 #[derive(Clone, Debug)]
 pub struct SampleRng {

@@ -523,7 +523,7 @@ const CASES: &[Case] = &[
     ),
     (
         "extent_limit",
-        "a 50 × 50 quad grid reaching 1e18 builds and renders; one reaching 1e20, and a sphere of radius 1e39 (which overflows f32), are refused with a message, not a panic in obvhs",
+        "a 50 × 50 quad grid reaching 1e18 builds and renders; one reaching 1e20, and a sphere of radius 1e39 (beyond f32, refused as it is read), are refused with a message, not a panic in obvhs",
         || {
             let grid = |s: f64| {
                 let mut t = format!(
@@ -562,7 +562,7 @@ const CASES: &[Case] = &[
             };
             let refused = parses(&grid(2e18)).is_err_and(|e| e.contains("supports coordinates up to"));
             let overflow = parses(&sphere_scene("").replace("radius = 1\n", "radius = 1e39\n"))
-                .is_err_and(|e| e.contains("overflow f32"));
+                .is_err_and(|e| e.contains("beyond the largest single-precision number"));
             pass_fail(ok && refused && overflow)
         },
     ),

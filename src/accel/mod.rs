@@ -28,6 +28,14 @@ use node::NodeRay;
 /// sphere's centre ± radius are rounded, and this covers that rounding many times.
 const BOX_PADDING: f32 = gamma(16);
 
+/// Each box also grows by a hashed fraction, up to this, of its largest extent.
+/// obvhs's PLOC builder pairs each node with its cheapest neighbour and, among equal
+/// costs, the last one; a row of equally spaced equal boxes (a fence, a line of
+/// spheres) then has one mutual pair per pass, and the build is quadratic (200,000
+/// spheres in a line: 232 s). Distinct costs make it pair about a third of the nodes
+/// per pass, as for any scene. A box 0.025% larger costs traversal nothing measurable.
+const TIE_BREAK: f32 = 1.0 / 4096.0;
+
 struct PaddedBox(Aabb);
 
 impl Boundable for PaddedBox {
@@ -88,9 +96,12 @@ impl Accel {
     fn add_part(&mut self, prims: Vec<Primitive>) {
         let boxes: Vec<PaddedBox> = prims
             .iter()
-            .map(|p| {
+            .enumerate()
+            .map(|(i, p)| {
                 let (lo, hi) = p.bounds();
-                let pad = lo.abs().max(hi.abs()) * BOX_PADDING + Vec3A::splat(f32::MIN_POSITIVE);
+                let rounding = lo.abs().max(hi.abs()) * BOX_PADDING + Vec3A::splat(f32::MIN_POSITIVE);
+                let tie_break = (hi - lo).max_element() * TIE_BREAK * crate::sampler::unit_hash(i as u64);
+                let pad = rounding + Vec3A::splat(tie_break);
                 PaddedBox(Aabb::new(lo - pad, hi + pad))
             })
             .collect();

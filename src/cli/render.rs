@@ -116,10 +116,14 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         }
         let tree = RayTree::bound(&scene, &settings);
         if tree.total > RAY_WARNING {
+            let count = |n: f64| if n.is_finite() { format!("{n:.1e}") } else { "over 1e308".into() };
             eprintln!(
-                "warning: this render may trace up to {:.1e} rays ({:.1e} per camera sample: {} children per hit, to depth {}); \
+                "warning: this render may trace up to {} rays ({} per camera sample: {} children per hit, to depth {}); \
                  bound it with a smaller --max-depth or a larger --cutoff",
-                tree.total, tree.rays_per_sample, tree.branching, tree.depth
+                count(tree.total),
+                count(tree.rays_per_sample),
+                tree.branching,
+                tree.depth
             );
         }
     }

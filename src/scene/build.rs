@@ -176,6 +176,14 @@ fn vec3(v: &Vec3Def) -> Vec3A {
 }
 
 fn spectrum(ctx: &Ctx, def: &SpectrumDef, kind: SpectrumKind) -> Result<Spectrum, String> {
+    let s = spectrum_unchecked(ctx, def, kind)?;
+    if !s.max_value().is_finite() {
+        return Err("this spectrum overflows single precision (its values times its scale pass 3.4e38)".into());
+    }
+    Ok(s)
+}
+
+fn spectrum_unchecked(ctx: &Ctx, def: &SpectrumDef, kind: SpectrumKind) -> Result<Spectrum, String> {
     let f32s = |rgb: &[f64; 3]| rgb.map(|c| c as f32);
     Ok(match def {
         SpectrumDef::Constant(c) => Spectrum::Constant(*c as f32),

@@ -10,7 +10,8 @@ use std::collections::BTreeMap;
 use std::fmt;
 use toml::Spanned;
 
-/// A finite number (integers are accepted too). NaN and infinities are rejected.
+/// A number that is finite in f32, the type the renderer computes in (integers are
+/// accepted too). NaN, infinities and values beyond ±3.4e38 are rejected.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Real(pub f64);
 
@@ -29,10 +30,14 @@ impl<'de> Deserialize<'de> for Real {
                 Ok(Real(v as f64))
             }
             fn visit_f64<E: de::Error>(self, v: f64) -> Result<Real, E> {
-                if v.is_finite() {
-                    Ok(Real(v))
-                } else {
+                if !v.is_finite() {
                     Err(E::custom(format!("expected a finite number, found {v}")))
+                } else if v.abs() > f32::MAX as f64 {
+                    Err(E::custom(format!(
+                        "{v} is beyond the largest single-precision number (3.4e38), the type snell computes in"
+                    )))
+                } else {
+                    Ok(Real(v))
                 }
             }
         }
@@ -63,6 +68,7 @@ macro_rules! bounded_real {
 }
 bounded_real!(Positive, |v| v > 0.0, "greater than 0");
 bounded_real!(NonNegative, |v| v >= 0.0, "at least 0");
+bounded_real!(FieldOfView, |v| v > 0.0 && v < 180.0, "greater than 0 and less than 180 (degrees)");
 
 pub type Vec3Def = [Real; 3];
 
@@ -89,7 +95,7 @@ pub struct CameraDef {
     pub look_at: Vec3Def,
     pub up: Option<Vec3Def>,
     /// Vertical field of view in degrees.
-    pub fov: Option<Positive>,
+    pub fov: Option<FieldOfView>,
     pub resolution: Option<[u32; 2]>,
 }
 
@@ -248,11 +254,11 @@ impl<'de> Deserialize<'de> for SpectrumDef {
                 self.visit_f64(v as f64)
             }
             fn visit_f64<E: de::Error>(self, v: f64) -> Result<SpectrumDef, E> {
-                if v.is_finite() && v >= 0.0 {
+                if v.is_finite() && v >= 0.0 && v <= f32::MAX as f64 {
                     Ok(SpectrumDef::Constant(v))
                 } else {
                     Err(E::custom(format!(
-                        "expected a spectrum value that is finite and at least 0, found {v}"
+                        "expected a spectrum value that is at least 0 and finite in f32 (at most 3.4e38), found {v}"
                     )))
                 }
             }
@@ -420,6 +426,12 @@ impl<'de> Deserialize<'de> for IorDef {
                     }
                 };
                 let min = ior.min_visible();
+                if min.is_nan() {
+                    return Err(de::Error::custom(
+                        "this ior model is not a finite number somewhere in 360-830 nm (n² < 0, or a \
+                         Sellmeier pole λ² = C there); expected a finite n >= 1 throughout",
+                    ));
+                }
                 if !(min.is_finite() && min >= 1.0) {
                     return Err(de::Error::custom(format!(
                         "this ior model gives n = {min:.4} somewhere in 360-830 nm; expected n >= 1 throughout"

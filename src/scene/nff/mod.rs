@@ -164,21 +164,23 @@ fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
                     return Err(tok.error(t.at, "a material `f` before the viewpoint `v`; NFF puts `v` first"));
                 }
                 let rgb = tok.rgb("the material colour")?;
-                let kd = tok.number("the material's Kd")? as f32;
-                let ks = tok.number("the material's Ks")? as f32;
-                let shine = tok.number("the material's Shine")? as f32;
-                let tr = tok.number("the material's T")? as f32;
-                let ior = tok.number("the material's ior")? as f32;
+                let kd = tok.number_f32("the material's Kd")?;
+                let ks = tok.number_f32("the material's Ks")?;
+                let shine = tok.number_f32("the material's Shine")?;
+                let tr = tok.number_f32("the material's T")?;
+                let ior = tok.number_f32("the material's ior")?;
                 if rgb.iter().chain([kd, ks, tr].iter()).any(|v| *v < 0.0) || shine < 0.0 {
                     return Err(invalid(
                         t.at,
                         "material colour, Kd, Ks, Shine and T must not be negative".into(),
                     ));
                 }
-                if tr > 0.0 && ior <= 0.0 {
+                if tr > 0.0 && ior < 1.0 {
                     return Err(invalid(
                         t.at,
-                        format!("a transmitting material (T = {tr}) needs ior > 0, found {ior}"),
+                        format!(
+                            "a transmitting material (T = {tr}) needs ior >= 1 (a solid in air), found {ior}"
+                        ),
                     ));
                 }
                 surfaces.push(Surface {
@@ -198,7 +200,7 @@ fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
                 match t.text {
                     "s" => {
                         let center = tok.vec3("the sphere centre")?;
-                        let radius = tok.number("the sphere radius")? as f32;
+                        let radius = tok.number_f32("the sphere radius")?;
                         if radius == 0.0 {
                             return Err(invalid(t.at, "a sphere needs a radius other than 0".into()));
                         }
@@ -210,9 +212,9 @@ fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
                     }
                     "c" => {
                         let base = tok.vec3("the cone base")?;
-                        let r_base = tok.number("the cone base radius")? as f32;
+                        let r_base = tok.number_f32("the cone base radius")?;
                         let apex = tok.vec3("the cone apex")?;
-                        let r_apex = tok.number("the cone apex radius")? as f32;
+                        let r_apex = tok.number_f32("the cone apex radius")?;
                         let inside = r_base < 0.0 || r_apex < 0.0;
                         if inside && (r_base > 0.0 || r_apex > 0.0) {
                             return Err(invalid(
@@ -305,7 +307,17 @@ fn read_view(tok: &mut Tokens) -> Result<View, SceneError> {
             "from" => v.from = Some(tok.vec3("the eye position `from`")?),
             "at" => v.at = Some(tok.vec3("the point looked at `at`")?),
             "up" => v.up = Some(tok.vec3("the up vector `up`")?),
-            "angle" => v.angle = Some(tok.number("the field of view `angle`")?),
+            "angle" => {
+                let at = tok.peek().map_or(tok.end, |t| t.at);
+                let angle = tok.number("the field of view `angle`")?;
+                if !(angle > 0.0 && angle < 180.0) {
+                    return Err(tok.error(
+                        at,
+                        format!("the field of view `angle` must be between 0 and 180 degrees, found {angle}"),
+                    ));
+                }
+                v.angle = Some(angle);
+            }
             "hither" => {
                 tok.number("the near distance `hither`")?;
             }

@@ -28,16 +28,27 @@ pub(super) fn split(text: &str) -> (Vec<Token<'_>>, Location) {
     for (i, line) in text.lines().enumerate() {
         line_no = i + 1;
         let line = line.split('#').next().unwrap_or("");
-        let mut rest = line;
-        while let Some(start) = rest.find(|c: char| !c.is_whitespace()) {
-            let word = &rest[start..];
-            let len = word.find(char::is_whitespace).unwrap_or(word.len());
-            let column = line[..line.len() - rest.len() + start].chars().count() + 1;
+        // One pass over the line's characters, counting columns as it goes (a
+        // one-line file of a million words stays linear).
+        let mut start: Option<(usize, usize)> = None;
+        for (column, (i, c)) in line.char_indices().enumerate() {
+            match (c.is_whitespace(), start) {
+                (false, None) => start = Some((i, column + 1)),
+                (true, Some((from, col))) => {
+                    words.push(Token {
+                        text: &line[from..i],
+                        at: Location { line: line_no, column: col },
+                    });
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some((from, col)) = start {
             words.push(Token {
-                text: &word[..len],
-                at: Location { line: line_no, column },
+                text: &line[from..],
+                at: Location { line: line_no, column: col },
             });
-            rest = &word[len..];
         }
     }
     let end = Location {
@@ -78,18 +89,32 @@ impl<'a> Tokens<'a> {
         }
     }
 
+    /// The next word as a number that is finite in f32, the type geometry and
+    /// colours are stored in.
+    pub(super) fn number_f32(&mut self, what: &str) -> Result<f32, SceneError> {
+        let at = self.peek().map_or(self.end, |t| t.at);
+        let v = self.number(what)?;
+        if v.abs() > f32::MAX as f64 {
+            return Err(self.error(
+                at,
+                format!("{what} is {v}, beyond the largest single-precision number (3.4e38)"),
+            ));
+        }
+        Ok(v as f32)
+    }
+
     pub(super) fn vec3(&mut self, what: &str) -> Result<Vec3A, SceneError> {
-        let x = self.number(&format!("{what} (x)"))?;
-        let y = self.number(&format!("{what} (y)"))?;
-        let z = self.number(&format!("{what} (z)"))?;
-        Ok(Vec3A::new(x as f32, y as f32, z as f32))
+        let x = self.number_f32(&format!("{what} (x)"))?;
+        let y = self.number_f32(&format!("{what} (y)"))?;
+        let z = self.number_f32(&format!("{what} (z)"))?;
+        Ok(Vec3A::new(x, y, z))
     }
 
     pub(super) fn rgb(&mut self, what: &str) -> Result<[f32; 3], SceneError> {
-        let r = self.number(&format!("{what} (red)"))?;
-        let g = self.number(&format!("{what} (green)"))?;
-        let b = self.number(&format!("{what} (blue)"))?;
-        Ok([r as f32, g as f32, b as f32])
+        let r = self.number_f32(&format!("{what} (red)"))?;
+        let g = self.number_f32(&format!("{what} (green)"))?;
+        let b = self.number_f32(&format!("{what} (blue)"))?;
+        Ok([r, g, b])
     }
 
     /// A vertex count: a whole number of at least 3.
