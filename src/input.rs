@@ -24,20 +24,18 @@ pub enum InputError {
     },
     #[error("{} is not UTF-8 text (the first bad byte is at offset {offset})", path.display())]
     NotText { path: PathBuf, offset: usize },
-    #[error("cannot read {}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// (The cause is part of the message, not a source, so a message that is turned
+    /// into text keeps it, and a chain does not print it twice.)
+    #[error("cannot read {}: {error}", path.display())]
+    Io { path: PathBuf, error: std::io::Error },
 }
 
 /// The bytes of `path`, a regular file of at most `limit` bytes (`what` names the
 /// kind of file in the message).
 pub fn read_bytes(path: &Path, limit: u64, what: &'static str) -> Result<Vec<u8>, InputError> {
-    let io = |source| InputError::Io {
+    let io = |error| InputError::Io {
         path: path.to_owned(),
-        source,
+        error,
     };
     let meta = std::fs::metadata(path).map_err(io)?;
     if !meta.is_file() {

@@ -13,6 +13,7 @@ pub mod budget;
 pub mod cli;
 pub mod colour;
 pub mod film;
+pub mod fuzzing;
 pub mod generate;
 pub mod geometry;
 pub mod integrator;

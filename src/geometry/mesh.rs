@@ -21,14 +21,43 @@ pub struct MeshData {
 pub enum MeshError {
     #[error(transparent)]
     Read(#[from] crate::input::InputError),
-    #[error("not a valid OBJ file: {0}")]
-    Obj(#[from] tobj::LoadError),
+    #[error("not a valid OBJ file ({0})")]
+    Obj(tobj::LoadError),
+    #[error("{}:{line}:1: vertex {index} is not finite in f32 (a coordinate is NaN, or beyond ±3.4e38)", path.display())]
+    NonFinite { path: std::path::PathBuf, index: usize, line: usize },
 }
 
 /// Load every model in an OBJ file as one mesh (its materials are not read).
 pub fn load_obj(path: &Path) -> Result<MeshData, MeshError> {
     let bytes = crate::input::read_bytes(path, crate::input::MAX_MESH_BYTES, "a mesh")?;
-    Ok(parse_obj(&bytes)?)
+    let mesh = parse_obj(&bytes).map_err(MeshError::Obj)?;
+    if mesh.positions.iter().any(|p| !p.is_finite()) {
+        let (index, line) = first_non_finite_vertex(&bytes).unwrap_or((0, 0));
+        return Err(MeshError::NonFinite {
+            path: path.to_owned(),
+            index,
+            line,
+        });
+    }
+    Ok(mesh)
+}
+
+/// The first `v` statement with a coordinate that is not finite in f32, as the
+/// vertex's number and its line (both 1-based).
+fn first_non_finite_vertex(bytes: &[u8]) -> Option<(usize, usize)> {
+    let text = String::from_utf8_lossy(bytes);
+    let mut vertex = 0;
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if words.next() != Some("v") {
+            continue;
+        }
+        vertex += 1;
+        if words.take(3).any(|w| w.parse::<f32>().map_or(true, |v| !v.is_finite())) {
+            return Some((vertex, i + 1));
+        }
+    }
+    None
 }
 
 /// Every model in OBJ text as one mesh.

@@ -224,7 +224,12 @@ impl Geometry {
 
     /// An error when some primitive reaches beyond ±[`MAX_COORDINATE`].
     pub fn check_extent(&self) -> Result<(), String> {
-        let reach: Vec<f32> = self.prims.iter().map(|p| p.detail().2).collect();
+        self.check_extent_of(0..self.prims.len())
+    }
+
+    /// [`Geometry::check_extent`] for the primitives in `range` (one shape's, say).
+    pub fn check_extent_of(&self, range: std::ops::Range<usize>) -> Result<(), String> {
+        let reach: Vec<f32> = self.prims[range].iter().map(|p| p.detail().2).collect();
         if reach.iter().any(|r| !r.is_finite()) {
             return Err(format!(
                 "a shape's coordinates or size overflow f32 (beyond 3.4e38) once placed; \

@@ -94,6 +94,9 @@ pub fn check_outputs(targets: &[Target], inputs: &[PathBuf]) -> Result<(), Outpu
                 dir.display()
             ))
         })?;
+        if !folder.is_dir() {
+            return Err(refuse(format!("{} is a file, not a folder", dir.display())));
+        }
         let full = folder.join(&name);
         for (other, o) in &seen {
             let same = *other == full || same_file::is_same_file(t.path, o.path).unwrap_or(false);

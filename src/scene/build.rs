@@ -85,21 +85,16 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
     // Shapes, lowered into primitives
     let mut geometry = Geometry::default();
     for def in &file.shapes {
+        let first = geometry.prims.len();
         shape(&ctx, def, &names, &mut geometry)?;
+        geometry
+            .check_extent_of(first..geometry.prims.len())
+            .map_err(|m| ctx.invalid(def.span(), m))?;
     }
 
     // Camera
     let cam = &file.camera;
-    let (width, height) = match cam.resolution {
-        Some([w, h]) if w == 0 || h == 0 => {
-            return Err(SceneError::Scene {
-                path: path.to_owned(),
-                message: "camera resolution must be at least 1×1".into(),
-            });
-        }
-        Some([w, h]) => (w, h),
-        None => (640, 480),
-    };
+    let (width, height) = cam.resolution.map_or((640, 480), |[w, h]| (w.0, h.0));
     let position = vec3(&cam.position);
     let camera = Camera::new(
         position,

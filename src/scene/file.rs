@@ -34,7 +34,7 @@ impl<'de> Deserialize<'de> for Real {
                     Err(E::custom(format!("expected a finite number, found {v}")))
                 } else if v.abs() > f32::MAX as f64 {
                     Err(E::custom(format!(
-                        "{v} is beyond the largest single-precision number (3.4e38), the type snell computes in"
+                        "{v:e} is beyond the largest single-precision number (3.4e38), the type snell computes in"
                     )))
                 } else {
                     Ok(Real(v))
@@ -72,6 +72,15 @@ bounded_real!(FieldOfView, |v| v > 0.0 && v < 180.0, "greater than 0 and less th
 
 pub type Vec3Def = [Real; 3];
 
+/// A number as a message shows it: in exponent form when it is very large or small.
+pub fn short(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-5..1e16).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// The whole file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -96,7 +105,7 @@ pub struct CameraDef {
     pub up: Option<Vec3Def>,
     /// Vertical field of view in degrees.
     pub fov: Option<FieldOfView>,
-    pub resolution: Option<[u32; 2]>,
+    pub resolution: Option<[Pixels; 2]>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -203,11 +212,60 @@ pub struct TransformDef {
     pub matrix: Option<[[Real; 4]; 3]>,
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug)]
 pub enum ScaleDef {
     Uniform(Positive),
     Axes([Positive; 3]),
+}
+
+impl<'de> Deserialize<'de> for ScaleDef {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            One(f64),
+            Int(i64),
+            Three(Vec<f64>),
+        }
+        let raw = Raw::deserialize(d)
+            .map_err(|_| de::Error::custom("expected a scale: a number, or [x, y, z], each greater than 0"))?;
+        let positive = |v: f64| -> Result<Positive, D::Error> {
+            if v.is_finite() && v > 0.0 && v <= f32::MAX as f64 {
+                Ok(Positive(v))
+            } else {
+                Err(de::Error::custom(format!(
+                    "expected a scale greater than 0 and finite in f32, found {}",
+                    short(v)
+                )))
+            }
+        };
+        match raw {
+            Raw::One(v) => Ok(ScaleDef::Uniform(positive(v)?)),
+            Raw::Int(v) => Ok(ScaleDef::Uniform(positive(v as f64)?)),
+            Raw::Three(v) if v.len() == 3 => Ok(ScaleDef::Axes([positive(v[0])?, positive(v[1])?, positive(v[2])?])),
+            Raw::Three(v) => Err(de::Error::custom(format!(
+                "expected a scale: a number, or [x, y, z]; found a list of {}",
+                v.len()
+            ))),
+        }
+    }
+}
+
+/// An image width or height: a whole number from 1 to 65536.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pixels(pub u32);
+
+impl<'de> Deserialize<'de> for Pixels {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let max = crate::options::MAX_RESOLUTION as i64;
+        let expected = format!("expected a whole number of pixels from 1 to {max}");
+        let v = i64::deserialize(d).map_err(|_| de::Error::custom(&expected))?;
+        if (1..=max).contains(&v) {
+            Ok(Pixels(v as u32))
+        } else {
+            Err(de::Error::custom(format!("{expected}, found {v}")))
+        }
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -258,7 +316,8 @@ impl<'de> Deserialize<'de> for SpectrumDef {
                     Ok(SpectrumDef::Constant(v))
                 } else {
                     Err(E::custom(format!(
-                        "expected a spectrum value that is at least 0 and finite in f32 (at most 3.4e38), found {v}"
+                        "expected a spectrum value that is at least 0 and finite in f32 (at most 3.4e38), found {}",
+                        crate::scene::file::short(v)
                     )))
                 }
             }

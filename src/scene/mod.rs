@@ -10,7 +10,7 @@ mod light;
 mod material;
 pub mod nff;
 
-pub use build::{SpectrumKind, parse_spectrum};
+pub use build::{SpectrumKind, parse_spectrum, parse_spectrum_csv};
 pub use camera::Camera;
 pub use error::{Location, SceneError};
 pub use light::{Falloff, Incident, Light, LightShape};

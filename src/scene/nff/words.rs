@@ -97,7 +97,10 @@ impl<'a> Tokens<'a> {
         if v.abs() > f32::MAX as f64 {
             return Err(self.error(
                 at,
-                format!("{what} is {v}, beyond the largest single-precision number (3.4e38)"),
+                format!(
+                    "{what} is {}, beyond the largest single-precision number (3.4e38)",
+                    crate::scene::file::short(v)
+                ),
             ));
         }
         Ok(v as f32)
