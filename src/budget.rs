@@ -68,7 +68,11 @@ impl RayTree {
             // In physical mode a dielectric reflects by Fresnel whatever K_S says.
             let reflects = !m.specular.is_zero() || (physical && transmits);
             branching = branching.max(reflects as u32 + transmits as u32);
-            let reflect_weight = if physical && transmits { 1.0 } else { m.specular.max_value() };
+            let reflect_weight = if physical && transmits {
+                1.0
+            } else {
+                m.specular.max_value()
+            };
             k_max = k_max.max(reflect_weight).max(m.transmission.max_value());
             splits |= transmits && m.ior.is_dispersive();
         }

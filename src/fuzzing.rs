@@ -90,7 +90,8 @@ pub fn cli(data: &[u8]) {
     };
     if let Some(crate::cli::Command::Render(args)) = cli.command {
         static ROOM: OnceLock<Option<Scene>> = OnceLock::new();
-        let room = ROOM.get_or_init(|| Scene::parse(crate::scene::DEFAULT_SCENE, Path::new("room.toml"), Path::new(".")).ok());
+        let room =
+            ROOM.get_or_init(|| Scene::parse(crate::scene::DEFAULT_SCENE, Path::new("room.toml"), Path::new(".")).ok());
         if let Some(room) = room {
             if let Ok(settings) = RenderSettings::for_scene(&args.options, room) {
                 let _ = crate::budget::image_bytes(&settings, args.film_json.is_some());

@@ -139,7 +139,10 @@ fn check_real(v: f64, max: f64) -> Result<f64, String> {
 }
 
 fn parse_real(s: &str, max: f64) -> Result<f64, String> {
-    let v: f64 = s.trim().parse().map_err(|_| format!("expected a number, found `{s}`"))?;
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("expected a number, found `{s}`"))?;
     check_real(v, max)
 }
 
@@ -159,26 +162,35 @@ fn file_real<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Int(i64),
         Float(f64),
     }
-    Ok(match Num::deserialize(d).map_err(|_| D::Error::custom("expected a number"))? {
-        Num::Int(i) => i as f64,
-        Num::Float(f) => f,
-    })
+    Ok(
+        match Num::deserialize(d).map_err(|_| D::Error::custom("expected a number"))? {
+            Num::Int(i) => i as f64,
+            Num::Float(f) => f,
+        },
+    )
 }
 
 fn cutoff<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-    check_real(file_real(d)?, f64::INFINITY).map(Some).map_err(D::Error::custom)
+    check_real(file_real(d)?, f64::INFINITY)
+        .map(Some)
+        .map_err(D::Error::custom)
 }
 
 fn tolerance<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-    check_real(file_real(d)?, MAX_TOLERANCE_DEG).map(Some).map_err(D::Error::custom)
+    check_real(file_real(d)?, MAX_TOLERANCE_DEG)
+        .map(Some)
+        .map_err(D::Error::custom)
 }
 
 /// An integer from `MIN` to `MAX`, read as i64 so that a negative or huge value gets
 /// this message rather than a type error.
 fn in_range<'de, D: Deserializer<'de>, const MIN: u64, const MAX: u64>(d: D) -> Result<Option<u32>, D::Error> {
-    let v = i64::deserialize(d).map_err(|_| D::Error::custom(format!("expected a whole number from {MIN} to {MAX}")))?;
+    let v =
+        i64::deserialize(d).map_err(|_| D::Error::custom(format!("expected a whole number from {MIN} to {MAX}")))?;
     if v < MIN as i64 || v > MAX as i64 {
-        return Err(D::Error::custom(format!("expected a whole number from {MIN} to {MAX}, found {v}")));
+        return Err(D::Error::custom(format!(
+            "expected a whole number from {MIN} to {MAX}, found {v}"
+        )));
     }
     Ok(Some(v as u32))
 }

@@ -2,9 +2,7 @@
 //! unchecked number. Values come from the command line, then the scene's `[render]`
 //! table, then the defaults below.
 
-use crate::options::{
-    Dispersion, MAX_DEPTH, MAX_RESOLUTION, MAX_SPP, MAX_TOLERANCE_DEG, RenderOptions, ShadingMode,
-};
+use crate::options::{Dispersion, MAX_DEPTH, MAX_RESOLUTION, MAX_SPP, MAX_TOLERANCE_DEG, RenderOptions, ShadingMode};
 use crate::scene::Scene;
 use crate::spectrum::{MAX_WAVELENGTHS, WavelengthSampling};
 
@@ -55,7 +53,12 @@ pub enum PixelSampling {
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum SettingsError {
     #[error("--{what} must be from {min} to {max}, got {got}")]
-    OutOfRange { what: &'static str, min: u64, max: u64, got: u64 },
+    OutOfRange {
+        what: &'static str,
+        min: u64,
+        max: u64,
+        got: u64,
+    },
     #[error("--cutoff must be a finite number at least 0, got {0}")]
     BadCutoff(f64),
     #[error("--dispersion-tolerance must be a finite angle from 0 to {MAX_TOLERANCE_DEG} degrees, got {0}")]
@@ -101,9 +104,17 @@ impl RenderSettings {
             DEFAULT_WAVELENGTHS
         } as u32);
         range("wavelengths", 1, MAX_WAVELENGTHS as u64, wavelengths as u64)?;
-        let max_depth = if spd { cli.max_depth.unwrap_or(SPD_DEPTH) } else { o.max_depth.unwrap_or(5) };
+        let max_depth = if spd {
+            cli.max_depth.unwrap_or(SPD_DEPTH)
+        } else {
+            o.max_depth.unwrap_or(5)
+        };
         range("max-depth", 1, MAX_DEPTH as u64, max_depth as u64)?;
-        let cutoff = if spd { cli.cutoff.unwrap_or(0.0) } else { o.cutoff.unwrap_or(1e-4) };
+        let cutoff = if spd {
+            cli.cutoff.unwrap_or(0.0)
+        } else {
+            o.cutoff.unwrap_or(1e-4)
+        };
         if !(cutoff.is_finite() && cutoff >= 0.0) {
             return Err(SettingsError::BadCutoff(cutoff));
         }
@@ -123,7 +134,11 @@ impl RenderSettings {
             max_depth,
             cutoff: cutoff as f32,
             seed: o.seed.unwrap_or(0),
-            mode: if spd { cli.mode.unwrap_or(ShadingMode::Classic) } else { o.mode.unwrap_or_default() },
+            mode: if spd {
+                cli.mode.unwrap_or(ShadingMode::Classic)
+            } else {
+                o.mode.unwrap_or_default()
+            },
             pixel_sampling: if spd {
                 PixelSampling::Corners
             } else {

@@ -43,7 +43,11 @@ struct Case {
 #[serde(untagged)]
 enum Content {
     Text(String),
-    Repeat { prefix: String, repeat: String, times: usize },
+    Repeat {
+        prefix: String,
+        repeat: String,
+        times: usize,
+    },
 }
 
 fn two() -> i32 {
@@ -142,7 +146,9 @@ fn run_case(corpus: &Corpus, case: &Case) -> Result<(), String> {
     if after != before {
         let added: Vec<_> = after.keys().filter(|k| !before.contains_key(*k)).collect();
         let changed: Vec<_> = before.keys().filter(|k| after.get(*k) != before.get(*k)).collect();
-        problems.push(format!("the folder changed: new {added:?}, changed or gone {changed:?}"));
+        problems.push(format!(
+            "the folder changed: new {added:?}, changed or gone {changed:?}"
+        ));
     }
     if problems.is_empty() {
         Ok(())

@@ -5,9 +5,9 @@
 use crate::common::{data_dir, render_with, scene, snell_bin};
 use glam::{DMat3, DVec3};
 use snell::colour::{ColourSpace, linear_srgb_from_xyz};
+use snell::options::RenderOptions;
 use snell::sampler::SampleRng;
 use snell::scene::{SpectrumKind, parse_spectrum};
-use snell::options::RenderOptions;
 use snell::spectrum::*;
 use std::path::Path;
 

@@ -8,8 +8,8 @@ use glam::Vec3A;
 use snell::geometry::Ray;
 use snell::integrator::{Integrator, RayCounts};
 use snell::ior::{Ior, LAMBDA_C, LAMBDA_D, LAMBDA_F, named_glass};
-use snell::scene::Scene;
 use snell::options::{Dispersion, RenderOptions};
+use snell::scene::Scene;
 use snell::settings::RenderSettings;
 use snell::spectrum::{WavelengthSampling, Wavelengths};
 

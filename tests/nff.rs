@@ -6,10 +6,10 @@
 use crate::common::snell_bin;
 use glam::Vec3A;
 use snell::geometry::{Cone, Geometry, Primitive, Ray, triangulate};
+use snell::options::RenderOptions;
 use snell::render::render;
 use snell::scene::nff::{Nff, Object};
 use snell::scene::{Format, Scene, SceneError};
-use snell::options::RenderOptions;
 use snell::settings::RenderSettings;
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -4,8 +4,8 @@ use crate::common::{data_dir, render_with, scene, settings};
 use glam::Vec3A;
 use snell::geometry::Ray;
 use snell::integrator::{Integrator, RayCounts};
-use snell::scene::Scene;
 use snell::options::RenderOptions;
+use snell::scene::Scene;
 use snell::spectrum::{WavelengthSampling, Wavelengths, cie_cmf};
 
 /// Two parallel K_S = 0.5 mirrors 2 apart, a camera between them looking at one.

@@ -11,8 +11,8 @@ use glam::{DVec3, Vec3A};
 use snell::accel::Accel;
 use snell::geometry::{Geometry, Primitive, Ray, Sphere, Transform, spawn_origin, triangle_normal};
 use snell::optics::{cos_transmitted, refract};
-use snell::scene::Scene;
 use snell::options::{Dispersion, RenderOptions};
+use snell::scene::Scene;
 use std::path::Path;
 
 /// What a case measured, against what it may be.

@@ -6,9 +6,11 @@ mod colour; // unclamped RGB emitters and absorption, the scene wavelength densi
 mod common; // shared helpers: scenes from text, renders, the CLI binary, an icosphere
 mod dispersion; // Abbe form, F/C lines, prism deviation, slab energy, TIR in a packet, adaptive convergence, media, Beer–Lambert
 mod docs; // every TOML snippet in docs/scene-format.md parses
+mod fuzz_replay; // every fuzz corpus input and past crash through snell::fuzzing, no panic
 mod nff; // NFF entities and errors, cones, concave polygons, exact SPD statistics, the SPD scenes
 mod optics; // Snell's law per wavelength, total internal reflection, Fresnel
 mod recursion; // cutoff ray counts, analytic radiance, invisible objects, transmissive shadows
+mod reliability; // signals during a render and a write, the depth limit, nested media, the ray-tree warning, --help
 mod shapes; // intersections per shape and seeded re-intersection from spawned rays
 mod spectra; // CMF normalisation, RGB upsampling, illuminants, blackbodies, glass catalogue
 mod stability; // the named hard-case suite of docs/stability.md: scales, grazing angles, far objects, critical angles, validation

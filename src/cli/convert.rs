@@ -3,8 +3,8 @@
 
 use crate::input::{MAX_SCENE_BYTES, read_text};
 use crate::output::{Target, check_outputs, write_text_atomically};
-use crate::scene::Format;
 use crate::pov::to_pov;
+use crate::scene::Format;
 use crate::scene::nff::Nff;
 use crate::settings::SPD_DEPTH;
 use anyhow::{Context, Result, bail};
@@ -29,7 +29,13 @@ pub fn run(args: &PovArgs) -> Result<()> {
             args.scene.display()
         );
     }
-    check_outputs(&[Target { flag: "-o", path: &args.output }], std::slice::from_ref(&args.scene))?;
+    check_outputs(
+        &[Target {
+            flag: "-o",
+            path: &args.output,
+        }],
+        std::slice::from_ref(&args.scene),
+    )?;
     let text = read_text(&args.scene, MAX_SCENE_BYTES, "a scene")?;
     let nff = Nff::read(&text, &args.scene).context("cannot load the scene")?;
     let pov = to_pov(&nff, args.max_depth);

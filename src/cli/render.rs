@@ -105,7 +105,11 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
             settings.width,
             settings.height,
             need as f64 / 1e9,
-            if args.film_json.is_some() { " with --film-json" } else { "" },
+            if args.film_json.is_some() {
+                " with --film-json"
+            } else {
+                ""
+            },
             free as f64 / 1e9
         );
     }
@@ -116,7 +120,13 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         }
         let tree = RayTree::bound(&scene, &settings);
         if tree.total > RAY_WARNING {
-            let count = |n: f64| if n.is_finite() { format!("{n:.1e}") } else { "over 1e308".into() };
+            let count = |n: f64| {
+                if n.is_finite() {
+                    format!("{n:.1e}")
+                } else {
+                    "over 1e308".into()
+                }
+            };
             eprintln!(
                 "warning: this render may trace up to {} rays ({} per camera sample: {} children per hit, to depth {}); \
                  bound it with a smaller --max-depth or a larger --cutoff",
@@ -225,7 +235,11 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
 }
 
 fn list(paths: &[PathBuf]) -> String {
-    paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+    paths
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn progress_bar(rows: u64, quiet: bool) -> ProgressBar {

@@ -24,7 +24,11 @@ pub enum MeshError {
     #[error("not a valid OBJ file ({0})")]
     Obj(tobj::LoadError),
     #[error("{}:{line}:1: vertex {index} is not finite in f32 (a coordinate is NaN, or beyond ±3.4e38)", path.display())]
-    NonFinite { path: std::path::PathBuf, index: usize, line: usize },
+    NonFinite {
+        path: std::path::PathBuf,
+        index: usize,
+        line: usize,
+    },
 }
 
 /// Load every model in an OBJ file as one mesh (its materials are not read).

@@ -16,9 +16,9 @@
 use crate::geometry::{Cross, Ray, SurfaceHit, spawn_origin};
 use crate::media::Media;
 use crate::optics::reflect;
+use crate::options::Dispersion;
 use crate::options::ShadingMode;
 use crate::scene::{Incident, Material, Scene};
-use crate::options::Dispersion;
 use crate::settings::RenderSettings;
 use crate::spectrum::{
     Emitters, SampledSpectrum, Spectrum, Tabulated, TabulatedIor, WavelengthSampler, WavelengthSampling, Wavelengths,

@@ -101,7 +101,10 @@ pub fn check_outputs(targets: &[Target], inputs: &[PathBuf]) -> Result<(), Outpu
         for (other, o) in &seen {
             let same = *other == full || same_file::is_same_file(t.path, o.path).unwrap_or(false);
             if same {
-                return Err(refuse(format!("{} writes this file too; give each output its own path", o.flag)));
+                return Err(refuse(format!(
+                    "{} writes this file too; give each output its own path",
+                    o.flag
+                )));
             }
         }
         let probe = temporary_path(&dir, &name.to_string_lossy(), "probe");

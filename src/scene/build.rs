@@ -218,7 +218,10 @@ pub fn parse_spectrum_csv(text: &str, path: &Path) -> Result<Vec<(f64, f64)>, St
         if trimmed.is_empty() || trimmed.starts_with('#') {
             continue;
         }
-        let header = first && trimmed.split(',').all(|f| f.trim().starts_with(|c: char| c.is_alphabetic()));
+        let header = first
+            && trimmed
+                .split(',')
+                .all(|f| f.trim().starts_with(|c: char| c.is_alphabetic()));
         first = false;
         if header {
             continue;

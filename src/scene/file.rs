@@ -68,7 +68,11 @@ macro_rules! bounded_real {
 }
 bounded_real!(Positive, |v| v > 0.0, "greater than 0");
 bounded_real!(NonNegative, |v| v >= 0.0, "at least 0");
-bounded_real!(FieldOfView, |v| v > 0.0 && v < 180.0, "greater than 0 and less than 180 (degrees)");
+bounded_real!(
+    FieldOfView,
+    |v| v > 0.0 && v < 180.0,
+    "greater than 0 and less than 180 (degrees)"
+);
 
 pub type Vec3Def = [Real; 3];
 

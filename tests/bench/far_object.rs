@@ -5,9 +5,9 @@
 //! Run: `cargo bench --bench far_object [-- RUNS]`. Renders both at 320 × 240, in
 //! alternating pairs, and prints the median trace times and their ratio.
 
+use snell::options::RenderOptions;
 use snell::render::render;
 use snell::scene::Scene;
-use snell::options::RenderOptions;
 use snell::settings::RenderSettings;
 use std::path::Path;
 

@@ -6,9 +6,9 @@
 //! Markdown table; docs/benchmarks.md keeps the results with their date and machine.
 
 use snell::geometry::Ray;
+use snell::options::RenderOptions;
 use snell::render::render;
 use snell::scene::{DEFAULT_SCENE, Scene};
-use snell::options::RenderOptions;
 use snell::settings::RenderSettings;
 use std::path::Path;
 use std::time::Instant;

@@ -7,9 +7,9 @@
 //! per pixel). Run: `cargo bench --bench spectral`; prints CSV on stdout.
 
 use snell::colour::delta_e2000;
+use snell::options::RenderOptions;
 use snell::render::render;
 use snell::scene::Scene;
-use snell::options::RenderOptions;
 use snell::settings::RenderSettings;
 use snell::spectrum::WavelengthSampling;
 use std::path::Path;

@@ -2,9 +2,9 @@
 
 use glam::Vec3A;
 use snell::geometry::MeshData;
+use snell::options::RenderOptions;
 use snell::render::{Rendered, render};
 use snell::scene::Scene;
-use snell::options::RenderOptions;
 use snell::settings::RenderSettings;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

@@ -178,9 +178,7 @@ fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
                 if tr > 0.0 && ior < 1.0 {
                     return Err(invalid(
                         t.at,
-                        format!(
-                            "a transmitting material (T = {tr}) needs ior >= 1 (a solid in air), found {ior}"
-                        ),
+                        format!("a transmitting material (T = {tr}) needs ior >= 1 (a solid in air), found {ior}"),
                     ));
                 }
                 surfaces.push(Surface {

@@ -37,7 +37,10 @@ pub(super) fn split(text: &str) -> (Vec<Token<'_>>, Location) {
                 (true, Some((from, col))) => {
                     words.push(Token {
                         text: &line[from..i],
-                        at: Location { line: line_no, column: col },
+                        at: Location {
+                            line: line_no,
+                            column: col,
+                        },
                     });
                     start = None;
                 }
@@ -47,7 +50,10 @@ pub(super) fn split(text: &str) -> (Vec<Token<'_>>, Location) {
         if let Some((from, col)) = start {
             words.push(Token {
                 text: &line[from..],
-                at: Location { line: line_no, column: col },
+                at: Location {
+                    line: line_no,
+                    column: col,
+                },
             });
         }
     }
@@ -125,7 +131,10 @@ impl<'a> Tokens<'a> {
         let at = self.peek().map_or(self.end, |t| t.at);
         let n = self.number(what)?;
         if n.fract() != 0.0 || !(3.0..=1e7).contains(&n) {
-            return Err(self.error(at, format!("{what} must be a whole number from 3 up, found {n}")));
+            return Err(self.error(
+                at,
+                format!("{what} must be a whole number from 3 to 10000000, found {n}"),
+            ));
         }
         Ok(n as usize)
     }
