@@ -137,7 +137,7 @@ fn malformed_files_get_located_errors() {
         (
             "a vertex count that is not a count",
             format!("{VIEW}f 1 1 1 1 0 1 0 1\np 2.5\n"),
-            "9:3: the polygon's vertex count must be a whole number from 3 up",
+            "9:3: the polygon's vertex count must be a whole number from 3 to 10000000",
         ),
         (
             "mixed cone radii",
