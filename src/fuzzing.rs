@@ -6,7 +6,7 @@
 //! A scene that parses is also rendered, at 2×2 pixels, four wavelengths and depth 3,
 //! so the fuzzers reach the integrator and the BVH with what the parsers let through.
 
-use crate::geometry::{Geometry, Transform, parse_obj};
+use crate::geometry::{Geometry, Transform, read_obj};
 use crate::options::RenderOptions;
 use crate::render::render;
 use crate::scene::{Format, Scene, parse_spectrum_csv};
@@ -59,7 +59,7 @@ pub fn nff(data: &[u8]) {
 
 /// An OBJ mesh: parsed, placed, and built into a BVH.
 pub fn obj(data: &[u8]) {
-    if let Ok(mesh) = parse_obj(data) {
+    if let Ok(mesh) = read_obj(data, Path::new("fuzz.obj")) {
         let mut geometry = Geometry::default();
         if geometry.add_mesh(&mesh, &Transform::IDENTITY, 0, true) > 0 && geometry.check_extent().is_ok() {
             let _ = crate::accel::Accel::build(geometry);

@@ -65,37 +65,37 @@ pub struct RenderOptions {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_RESOLUTION as i64))]
     #[serde(skip)]
     pub height: Option<u32>,
-    /// Camera samples per pixel, stratified over the pixel, 1 to 1048576 [default: 1].
+    /// Camera samples per pixel, stratified over the pixel, 1 to 1048576 [default: the scene's [render] spp, else 1].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_SPP as i64))]
     #[serde(default, deserialize_with = "in_range::<_, 1, { MAX_SPP as u64 }>")]
     pub spp: Option<u32>,
-    /// Wavelengths per camera ray, 1 to 32 [default: 32, or 16 if the scene disperses].
+    /// Wavelengths per camera ray, 1 to 32 [default: the scene's, else 32, or 16 if the scene disperses].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_WAVELENGTHS as i64))]
     #[serde(default, deserialize_with = "in_range::<_, 1, { MAX_WAVELENGTHS as u64 }>")]
     pub wavelengths: Option<u32>,
-    /// How wavelengths are chosen [default: scene].
+    /// How wavelengths are chosen [default: the scene's, else scene].
     #[arg(long, value_enum)]
     pub wavelength_sampling: Option<WavelengthSampling>,
-    /// Longest path, 1 to 1000; the camera ray is depth 1 [default: 5].
+    /// Longest path, 1 to 1000; the camera ray is depth 1 [default: the scene's, else 5].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_DEPTH as i64))]
     #[serde(default, deserialize_with = "in_range::<_, 1, { MAX_DEPTH as u64 }>")]
     pub max_depth: Option<u32>,
     /// Child rays whose throughput is below this at every wavelength are not cast;
-    /// 0 casts every child up to --max-depth [default: 1e-4].
+    /// 0 casts every child up to --max-depth [default: the scene's, else 1e-4].
     #[arg(long, value_parser = parse_cutoff)]
     #[serde(default, deserialize_with = "cutoff")]
     pub cutoff: Option<f64>,
-    /// Shading mode [default: classic].
+    /// Shading mode [default: the scene's, else classic].
     #[arg(long, value_enum)]
     pub mode: Option<ShadingMode>,
-    /// Seed of the sample generator [default: 0].
+    /// Seed of the sample generator [default: the scene's, else 0].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// What a packet does at a dispersive interface [default: adaptive].
+    /// What a packet does at a dispersive interface [default: the scene's, else adaptive].
     #[arg(long, value_enum)]
     pub dispersion: Option<Dispersion>,
     /// Adaptive dispersion: degrees, 0 to 180, within which a packet's refracted
-    /// directions stay one ray [default: a quarter of a pixel's angle].
+    /// directions stay one ray [default: the scene's, else a quarter of a pixel's angle].
     #[arg(long, value_name = "DEG", value_parser = parse_tolerance)]
     #[serde(default, deserialize_with = "tolerance")]
     pub dispersion_tolerance: Option<f64>,

@@ -247,7 +247,7 @@ fn the_help_says_what_a_bare_snell_does_and_names_no_missing_file() {
             assert!(root.join(word).exists(), "the help names {word}, which does not exist");
         }
     }
-    for in_house in ["seed formula", "the seed's", "course's"] {
+    for in_house in ["seed formula", "the seed's", "course's", "[`"] {
         assert!(!all.contains(in_house), "the help says `{in_house}`");
     }
 }

@@ -166,6 +166,7 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         background_is_black: scene.background.is_zero(),
         colour_space: args.colour_space.unwrap_or_default(),
         scene_weight: rendered.scene_weight,
+        threads: args.threads.map(|n| n as usize),
     };
     let mut written: Vec<PathBuf> = Vec::new();
     let mut write = |path: &Path, writer: &dyn ImageWriter| -> Result<()> {

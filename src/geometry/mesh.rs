@@ -29,14 +29,28 @@ pub enum MeshError {
         index: usize,
         line: usize,
     },
+    #[error("{}:{line}:{column}: {message}", path.display())]
+    BadIndex {
+        path: std::path::PathBuf,
+        line: usize,
+        column: usize,
+        message: String,
+    },
 }
 
 /// Load every model in an OBJ file as one mesh (its materials are not read).
 pub fn load_obj(path: &Path) -> Result<MeshData, MeshError> {
     let bytes = crate::input::read_bytes(path, crate::input::MAX_MESH_BYTES, "a mesh")?;
-    let mesh = parse_obj(&bytes).map_err(MeshError::Obj)?;
+    read_obj(&bytes, path)
+}
+
+/// OBJ text as one mesh, checked: every face index refers to an element defined
+/// before it, and every vertex is finite in f32. `path` names the file in errors.
+pub fn read_obj(bytes: &[u8], path: &Path) -> Result<MeshData, MeshError> {
+    check_indices(bytes, path)?;
+    let mesh = parse_obj(bytes).map_err(MeshError::Obj)?;
     if mesh.positions.iter().any(|p| !p.is_finite()) {
-        let (index, line) = first_non_finite_vertex(&bytes).unwrap_or((0, 0));
+        let (index, line) = first_non_finite_vertex(bytes).unwrap_or((0, 0));
         return Err(MeshError::NonFinite {
             path: path.to_owned(),
             index,
@@ -44,6 +58,68 @@ pub fn load_obj(path: &Path) -> Result<MeshData, MeshError> {
         });
     }
     Ok(mesh)
+}
+
+/// Check every index of the `f`, `l` and `p` statements before tobj sees them: 1 to
+/// the file's count of that element, or −1 down to minus the count so far (relative).
+/// tobj does arithmetic on an index before its bounds check, which overflows on a far
+/// negative one (found by the obj fuzzer). Texture and normal indices are checked only
+/// where the file has some, as tobj ignores them otherwise.
+fn check_indices(bytes: &[u8], path: &Path) -> Result<(), MeshError> {
+    let text = String::from_utf8_lossy(bytes);
+    let kind = |line: &str| match line.split_whitespace().next() {
+        Some("v") => Some(0),
+        Some("vt") => Some(1),
+        Some("vn") => Some(2),
+        _ => None,
+    };
+    let mut total = [0i64; 3];
+    for line in text.lines() {
+        if let Some(k) = kind(line) {
+            total[k] += 1;
+        }
+    }
+    let mut so_far = [0i64; 3];
+    for (i, line) in text.lines().enumerate() {
+        if let Some(k) = kind(line) {
+            so_far[k] += 1;
+            continue;
+        }
+        let mut words = line.split_whitespace();
+        if !matches!(words.next(), Some("f" | "l" | "p")) {
+            continue;
+        }
+        for word in words {
+            for (k, part) in word.split('/').enumerate().take(3) {
+                let Ok(index) = part.parse::<i64>() else {
+                    continue; // empty, or not a number: tobj reports that
+                };
+                if k > 0 && total[k] == 0 {
+                    continue;
+                }
+                if index == 0 || index > total[k] || index < -so_far[k] {
+                    let column = word.as_ptr() as usize - line.as_ptr() as usize;
+                    let (what, whats) = [
+                        ("vertex", "vertices"),
+                        ("texture coordinate", "texture coordinates"),
+                        ("normal", "normals"),
+                    ][k];
+                    let range = if index < 0 {
+                        format!("{} {whats} come before this line", so_far[k])
+                    } else {
+                        format!("the file has {} {whats}", total[k])
+                    };
+                    return Err(MeshError::BadIndex {
+                        path: path.to_owned(),
+                        line: i + 1,
+                        column: line[..column].chars().count() + 1,
+                        message: format!("{what} index {index} is out of range: {range}"),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The first `v` statement with a coordinate that is not finite in f32, as the

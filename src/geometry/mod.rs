@@ -13,7 +13,7 @@ mod transform;
 mod triangle;
 
 pub use cone::Cone;
-pub use mesh::{MeshData, MeshError, load_obj, parse_obj};
+pub use mesh::{MeshData, MeshError, load_obj, parse_obj, read_obj};
 pub use polygon::{PolygonError, triangulate};
 pub use sphere::Sphere;
 pub use transform::Transform;
@@ -31,10 +31,6 @@ pub struct Ray {
 impl Ray {
     pub fn new(o: Vec3A, d: Vec3A) -> Ray {
         Ray { o, d }
-    }
-
-    pub fn at(&self, t: f32) -> Vec3A {
-        self.o + self.d * t
     }
 }
 

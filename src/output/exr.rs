@@ -76,11 +76,18 @@ impl ImageWriter for ExrWriter {
             path: out.to_owned(),
             message,
         };
+        // The exr crate compresses on a pool of its own with a thread per core; it
+        // takes no thread count. With fewer threads asked for than there are cores,
+        // compress on this thread alone, so snell never uses more cores than asked.
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         let mut bytes = std::io::Cursor::new(Vec::new());
-        image
-            .write()
-            .to_buffered(&mut bytes)
-            .map_err(|e| encode(e.to_string()))?;
+        let writer = image.write();
+        let writer = if info.threads.is_some_and(|n| n < cores) {
+            writer.non_parallel()
+        } else {
+            writer
+        };
+        writer.to_buffered(&mut bytes).map_err(|e| encode(e.to_string()))?;
         let mut bytes = bytes.into_inner();
         sort_header_attributes(&mut bytes).map_err(|m| encode(m.into()))?;
         write_atomically(out, &bytes)

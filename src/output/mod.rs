@@ -26,6 +26,8 @@ pub struct ImageInfo {
     pub colour_space: crate::colour::ColourSpace,
     /// Scene wavelength sampling: the weight of the scene's emitters in the density.
     pub scene_weight: Option<f64>,
+    /// The worker threads asked for (`--threads`); None for all cores.
+    pub threads: Option<usize>,
 }
 
 /// A file format the film can be written in.

@@ -114,7 +114,7 @@ impl MulAssign for SampledSpectrum {
 pub enum WavelengthSampling {
     /// Like `stratified`, but the strata are equal slices of probability under a
     /// density built from the scene's emitters (weighted by the colour-matching
-    /// functions) mixed with the uniform one ([`WavelengthDensity`]), so spiky
+    /// functions) mixed with the uniform one, so spiky
     /// lights are sampled where their lines are. A scene whose emitters are all flat
     /// gets exactly `stratified`.
     Scene,
