@@ -251,3 +251,51 @@ fn the_help_says_what_a_bare_snell_does_and_names_no_missing_file() {
         assert!(!all.contains(in_house), "the help says `{in_house}`");
     }
 }
+
+/// The obj fuzzer's input of 111 lines: faces repeated over and over on one vertex
+/// 7e16 from the rest. obvhs's PLOC made a BVH too deep for its 32-entry traversal
+/// stack (which then drops nodes without a word); snell splits such a part until
+/// every BVH is shallow enough, and every triangle is still found.
+#[test]
+fn a_bvh_too_deep_for_the_traversal_stack_is_split() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz/crashes/obj/deep-bvh-coincident-faces.obj");
+    let mesh = snell::geometry::read_obj(&std::fs::read(&path).unwrap(), &path).unwrap();
+    let mut geometry = snell::geometry::Geometry::default();
+    let n = geometry.add_mesh(&mesh, &snell::geometry::Transform::IDENTITY, 0, false);
+    assert!(n > 100, "{n} triangles");
+    let accel = snell::accel::Accel::build(geometry);
+    assert_eq!(accel.primitive_count(), n);
+    eprintln!("BVH depths {:?}", accel.depths());
+    for depth in accel.depths() {
+        assert!(depth < snell::accel::TRAVERSAL_STACK, "a BVH of depth {depth}");
+    }
+}
+
+/// 1000 concentric spheres, an onion: each box holds the one before, so PLOC can only
+/// merge from the inside out, one pair a pass, and builds a chain 1000 deep. Split
+/// into parts shallow enough for the traversal stack, every shell is still hit: a
+/// ray from the centre crosses all 1000.
+#[test]
+fn an_onion_of_a_thousand_shells_is_found_whole() {
+    let mut g = snell::geometry::Geometry::default();
+    for r in 1..=1000 {
+        g.prims
+            .push(snell::geometry::Primitive::Sphere(snell::geometry::Sphere::new(
+                glam::Vec3A::ZERO,
+                r as f32,
+                0,
+                &snell::geometry::Transform::IDENTITY,
+            )));
+    }
+    let accel = snell::accel::Accel::build(g);
+    eprintln!("BVH depths {:?}", accel.depths());
+    assert!(accel.depths().iter().all(|d| *d < snell::accel::TRAVERSAL_STACK));
+    let ray = snell::geometry::Ray::new(glam::Vec3A::ZERO, glam::Vec3A::new(0.3, 0.4, 0.866_025_4).normalize());
+    let mut crossings = 0;
+    let reached = accel.shadow(&ray, 2000.0, &mut Default::default(), |_, _| {
+        crossings += 1;
+        snell::accel::Crossing::Continue
+    });
+    assert!(reached);
+    assert_eq!(crossings, 1000);
+}

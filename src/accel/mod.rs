@@ -14,11 +14,12 @@ use crate::geometry::{Cross, Geometry, Primitive, Ray, SurfaceHit, TriangleHit, 
 use crate::stats::RayCounts;
 use glam::{UVec2, Vec3A};
 use obvhs::aabb::Aabb;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::cwbvh::CwBvh;
-use obvhs::cwbvh::builder::build_cwbvh;
+use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
+use obvhs::ploc::PlocBuilder;
 use obvhs::{Boundable, BvhBuildParams};
 use std::ops::ControlFlow;
-use std::time::Duration;
 
 mod node;
 
@@ -28,7 +29,7 @@ use node::NodeRay;
 /// sphere's centre ± radius are rounded, and this covers that rounding many times.
 const BOX_PADDING: f32 = gamma(16);
 
-/// Each box also grows by a hashed fraction, up to this, of its largest extent.
+/// Each box also grows by a hashed fraction, up to this, of its extent on each axis.
 /// obvhs's PLOC builder pairs each node with its cheapest neighbour and, among equal
 /// costs, the last one; a row of equally spaced equal boxes (a fence, a line of
 /// spheres) then has one mutual pair per pass, and the build is quadratic (200,000
@@ -66,6 +67,57 @@ struct Part {
 /// at 1e6: 66% more node visits). Two BVHs keep each grid fitted to what is in it.
 const OUTLIER_DISTANCE: f32 = 64.0;
 
+/// The entries of obvhs's CWBVH traversal stack (`TRAVERSAL_STACK_SIZE`, private
+/// there): a tree as deep as this overflows it, and obvhs then overwrites the top
+/// entry without a word, losing subtrees. [`Accel::build`] never makes one.
+pub const TRAVERSAL_STACK: u32 = 32;
+
+/// The depth of a CWBVH: inner nodes on the longest path below the root.
+pub fn depth(bvh: &CwBvh) -> u32 {
+    if bvh.nodes.is_empty() {
+        return 0;
+    }
+    let mut deepest = 0;
+    let mut stack = vec![(0u32, 0u32)];
+    while let Some((index, d)) = stack.pop() {
+        deepest = deepest.max(d);
+        let node = &bvh.nodes[index as usize];
+        for child in 0..8 {
+            if !node.is_child_empty(child) && !node.is_leaf(child) {
+                stack.push((node.child_node_index(child), d + 1));
+            }
+        }
+    }
+    deepest
+}
+
+/// The primitives in two halves, split at the median centre along the axis on which
+/// the centres spread most.
+fn split_median(mut prims: Vec<Primitive>) -> (Vec<Primitive>, Vec<Primitive>) {
+    let centre = |p: &Primitive| {
+        let (lo, hi) = p.bounds();
+        (lo + hi) * 0.5
+    };
+    let (mut lo, mut hi) = (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY));
+    for p in &prims {
+        let c = centre(p);
+        lo = lo.min(c);
+        hi = hi.max(c);
+    }
+    let spread = hi - lo;
+    let axis = if spread.x >= spread.y && spread.x >= spread.z {
+        0
+    } else if spread.y >= spread.z {
+        1
+    } else {
+        2
+    };
+    let mid = prims.len() / 2;
+    prims.select_nth_unstable_by(mid, |a, b| centre(a)[axis].total_cmp(&centre(b)[axis]));
+    let right = prims.split_off(mid);
+    (prims, right)
+}
+
 /// What a shadow-ray visitor decides at each crossing.
 pub enum Crossing {
     /// Keep going toward the light.
@@ -100,8 +152,8 @@ impl Accel {
             .map(|(i, p)| {
                 let (lo, hi) = p.bounds();
                 let rounding = lo.abs().max(hi.abs()) * BOX_PADDING + Vec3A::splat(f32::MIN_POSITIVE);
-                let tie_break = (hi - lo).max_element() * TIE_BREAK * crate::sampler::unit_hash(i as u64);
-                let pad = rounding + Vec3A::splat(tie_break);
+                let tie_break = (hi - lo) * (TIE_BREAK * crate::sampler::unit_hash(i as u64));
+                let pad = rounding + tie_break;
                 PaddedBox(Aabb::new(lo - pad, hi + pad))
             })
             .collect();
@@ -110,12 +162,38 @@ impl Accel {
         } else {
             BvhBuildParams::medium_build()
         };
-        let bvh = build_cwbvh(&boxes, params, &mut Duration::default());
+        // obvhs's own `build_cwbvh` without its debug validation, whose asserts are
+        // for obvhs's development; the one check that matters here is the depth.
+        let indices = (0..boxes.len() as u32).collect();
+        let mut bvh2 = PlocBuilder::with_capacity(boxes.len()).build(
+            params.ploc_search_distance,
+            &boxes,
+            indices,
+            params.sort_precision,
+            params.search_depth_threshold,
+        );
+        ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+        let bvh = bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), true, false);
+        if depth(&bvh) >= TRAVERSAL_STACK && prims.len() > 1 {
+            // Too deep for obvhs's fixed traversal stack, which would silently drop
+            // nodes: split the primitives in two at the median centre along the
+            // widest axis and give each half its BVH.
+            let (left, right) = split_median(prims);
+            self.add_part(left);
+            self.add_part(right);
+            return;
+        }
         // Lay the primitives out in leaf order so a leaf index is a primitive index.
         let first = self.prims.len();
         self.prims
             .extend(bvh.primitive_indices.iter().map(|&i| prims[i as usize].clone()));
         self.parts.push(Part { bvh, first });
+    }
+
+    /// The depth of each BVH: one, or more for far outliers and for degenerate
+    /// layouts too deep for one; each less than [`TRAVERSAL_STACK`].
+    pub fn depths(&self) -> Vec<u32> {
+        self.parts.iter().map(|p| depth(&p.bvh)).collect()
     }
 
     pub fn primitive_count(&self) -> usize {
