@@ -92,17 +92,20 @@ pub fn cli(data: &[u8]) {
         static ROOM: OnceLock<Option<Scene>> = OnceLock::new();
         let room =
             ROOM.get_or_init(|| Scene::parse(crate::scene::DEFAULT_SCENE, Path::new("room.toml"), Path::new(".")).ok());
-        if let Some(room) = room {
-            if let Ok(settings) = RenderSettings::for_scene(&args.options, room) {
-                let _ = crate::budget::image_bytes(&settings, args.film_json.is_some());
-                let _ = crate::budget::RayTree::bound(room, &settings);
-            }
+        if let Some(room) = room
+            && let Ok(settings) = RenderSettings::for_scene(&args.options, room)
+        {
+            let _ = crate::budget::image_bytes(&settings, args.film_json.is_some());
+            let _ = crate::budget::RayTree::bound(room, &settings);
         }
     }
 }
 
+/// A fuzz target: arbitrary bytes in, nothing out.
+pub type Target = fn(&[u8]);
+
 /// Every target by name, for the replay test.
-pub const TARGETS: [(&str, fn(&[u8])); 5] = [
+pub const TARGETS: [(&str, Target); 5] = [
     ("toml_scene", toml_scene),
     ("nff", nff),
     ("obj", obj),

@@ -476,7 +476,7 @@ fn shape(
                 path: ctx.path.to_owned(),
                 at: ctx.at(file.span()),
                 mesh: mesh_path.clone(),
-                source,
+                source: Box::new(source),
             })?;
             if mesh.triangles.is_empty() {
                 return Err(ctx.invalid(file.span(), format!("mesh {} has no triangles", mesh_path.display())));

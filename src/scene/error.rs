@@ -58,6 +58,6 @@ pub enum SceneError {
         at: Location,
         mesh: PathBuf,
         #[source]
-        source: crate::geometry::MeshError,
+        source: Box<crate::geometry::MeshError>,
     },
 }

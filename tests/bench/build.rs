@@ -57,7 +57,8 @@ fn median_seconds(make: &dyn Fn() -> Geometry) -> f64 {
 
 fn main() {
     let n = 200_000;
-    let cases: [(&str, Box<dyn Fn() -> Geometry>); 5] = [
+    type Layout = Box<dyn Fn() -> Geometry>;
+    let cases: [(&str, Layout); 5] = [
         (
             "200,000 spheres in a line",
             Box::new(move || spheres((0..n).map(|i| Vec3A::new(i as f32, 0.0, 0.0)))),
