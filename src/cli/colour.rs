@@ -30,15 +30,17 @@ pub struct ColourArgs {
     #[arg(long, value_enum, default_value_t)]
     pub colour_space: ColourSpace,
     /// Wavelengths per packet, as for `render`.
-    #[arg(long, default_value_t = DEFAULT_WAVELENGTHS as u32)]
+    #[arg(long, default_value_t = DEFAULT_WAVELENGTHS as u32,
+          value_parser = clap::value_parser!(u32).range(1..=MAX_WAVELENGTHS as i64))]
     pub wavelengths: u32,
     /// Wavelength sampling, as for `render`.
     #[arg(long, value_enum, default_value_t = DEFAULT_SAMPLING)]
     pub wavelength_sampling: WavelengthSampling,
-    /// Packets to average in the renderer's estimate, as a pixel's samples (their
+    /// Packets to average in the renderer's estimate, 1 to 1048576, as a pixel's samples (their
     /// wavelength jitter stratified over them). With `scene` sampling the density is
     /// the one a scene lit by this light would get.
-    #[arg(long, default_value_t = 1024)]
+    #[arg(long, default_value_t = 1024,
+          value_parser = clap::value_parser!(u32).range(1..=crate::options::MAX_SPP as i64))]
     pub samples: u32,
     /// Seed of the sample generator.
     #[arg(long, default_value_t = 0)]
@@ -78,15 +80,6 @@ pub fn run(args: &ColourArgs) -> Result<()> {
             .collect();
         super::print_stdout(&(serde_json::to_string_pretty(&spaces)? + "\n"))?;
         return Ok(());
-    }
-    if !(1..=MAX_WAVELENGTHS as u32).contains(&args.wavelengths) {
-        bail!(
-            "--wavelengths must be from 1 to {MAX_WAVELENGTHS}, got {}",
-            args.wavelengths
-        );
-    }
-    if args.samples == 0 {
-        bail!("--samples must be at least 1");
     }
     let parse = |text: &str, kind| parse_spectrum(text, kind, Path::new(".")).map_err(|m| anyhow!(m));
     let (spectrum, emitter, reflectance_range) = match (&args.emission, &args.reflectance, &args.illuminant) {
