@@ -88,7 +88,7 @@ pub fn render_until(
     }
     let spectral_start = Instant::now();
     let camera = scene.camera.with_resolution(settings.width, settings.height);
-    let integrator = Integrator::new(scene, settings);
+    let integrator = Integrator::new(scene, settings).with_stop(stop);
     let spectral_time = spectral_start.elapsed();
     let start = Instant::now();
     let wavelengths = integrator.wavelengths();
@@ -148,7 +148,7 @@ fn render_corners(
 ) -> Option<Rendered> {
     let spectral_start = Instant::now();
     let camera = scene.camera.with_resolution(settings.width, settings.height);
-    let integrator = Integrator::new(scene, settings);
+    let integrator = Integrator::new(scene, settings).with_stop(stop);
     let spectral_time = spectral_start.elapsed();
     let start = Instant::now();
     let wavelengths = integrator.wavelengths();

@@ -39,6 +39,22 @@ fn signal_when(child: &std::process::Child, signal: &str, ready: impl Fn() -> bo
     assert!(status.success());
 }
 
+/// Wait for a child that was told to stop; kill it and fail if it has not exited
+/// within `limit` ("promptly" is a pixel's work, not the minutes the render would
+/// take; the bound is loose on purpose and only catches a signal that is ignored).
+fn exits_within(mut child: std::process::Child, limit: Duration) -> std::process::Output {
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("the child did not stop within {limit:?} of the signal");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
 #[cfg(unix)]
 #[test]
 fn a_signal_during_the_write_keeps_the_old_file_and_leaves_no_temporary() {
@@ -97,9 +113,8 @@ fn ctrl_c_during_a_render_stops_it_and_writes_nothing() {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(500));
-    let sent = Instant::now();
     signal_when(&child, "INT", || true);
-    let o = child.wait_with_output().unwrap();
+    let o = exits_within(child, Duration::from_secs(20));
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{stderr}");
     assert!(
@@ -107,11 +122,35 @@ fn ctrl_c_during_a_render_stops_it_and_writes_nothing() {
             && stderr.contains("out.exr is as it was"),
         "{stderr}"
     );
-    // "Promptly": a pixel's work, not the minutes the render would take. The bound
-    // is loose on purpose; it only catches a render that ignores the signal.
-    assert!(sent.elapsed() < Duration::from_secs(20), "took {:?}", sent.elapsed());
     assert_eq!(std::fs::read(&out).unwrap(), b"the previous render");
     assert_eq!(listing(dir.path()), ["out.exr"]);
+}
+
+/// One pixel whose ray tree grows exponentially (depth 600, cutoff 0): Ctrl-C must
+/// stop it inside the pixel, not after the hours its tree would take.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_inside_one_exponential_pixel() {
+    let dir = tempfile::tempdir().unwrap();
+    let child = Command::new(snell_bin())
+        .args(["render", reliability_scene("exponential_tree.toml").to_str().unwrap()])
+        .args([
+            "-o",
+            dir.path().join("tree.exr").to_str().unwrap(),
+            "--max-depth",
+            "600",
+            "-q",
+        ])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1000));
+    signal_when(&child, "INT", || true);
+    let o = exits_within(child, Duration::from_secs(20));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted: the render was stopped"), "{stderr}");
+    assert_eq!(listing(dir.path()), Vec::<String>::new());
 }
 
 #[test]

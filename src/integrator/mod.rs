@@ -55,6 +55,9 @@ pub struct Integrator<'a> {
     materials: Vec<MaterialTables>,
     lights: Vec<Tabulated>,
     background: Tabulated,
+    /// Read before every ray: true stops the render (Ctrl-C), so that one pixel whose
+    /// ray tree is exponential does not hold the render up.
+    stop: &'a (dyn Fn() -> bool + Sync),
 }
 
 /// A material's spectra, tabulated over the render's packets.
@@ -113,7 +116,14 @@ impl<'a> Integrator<'a> {
             materials,
             lights,
             background,
+            stop: &|| false,
         }
+    }
+
+    /// The same integrator, abandoning every ray once `stop` turns true (the render
+    /// is then thrown away).
+    pub fn with_stop(self, stop: &'a (dyn Fn() -> bool + Sync)) -> Integrator<'a> {
+        Integrator { stop, ..self }
     }
 
     /// The wavelength packets of this render; camera rays must draw from these for
@@ -152,6 +162,9 @@ impl<'a> Integrator<'a> {
         media: Media,
         counts: &mut RayCounts,
     ) -> SampledSpectrum {
+        if (self.stop)() {
+            return SampledSpectrum::ZERO;
+        }
         let (mut ray, mut media) = (*ray, media);
         let mut att: Option<SampledSpectrum> = None;
         for _ in 0..MAX_CROSSINGS {
