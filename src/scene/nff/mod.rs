@@ -239,13 +239,14 @@ fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
                     kind => {
                         let patch = kind == "pp";
                         let what = if patch { "patch" } else { "polygon" };
-                        let n = tok.count(&format!("the {what}'s vertex count"))?;
+                        let n = tok.count(format_args!("the {what}'s vertex count"))?;
                         let mut vertices = Vec::with_capacity(n);
                         let mut normals = Vec::with_capacity(if patch { n } else { 0 });
                         for i in 0..n {
-                            vertices.push(tok.vec3(&format!("vertex {} of the {what}'s {n}", i + 1))?);
+                            vertices.push(tok.vec3(format_args!("vertex {} of the {what}'s {n}", i + 1))?);
                             if patch {
-                                normals.push(tok.vec3(&format!("the normal of vertex {} of the patch's {n}", i + 1))?);
+                                normals
+                                    .push(tok.vec3(format_args!("the normal of vertex {} of the patch's {n}", i + 1))?);
                             }
                         }
                         let triangles = match triangulate(&vertices) {

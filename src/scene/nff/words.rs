@@ -4,7 +4,17 @@
 
 use crate::scene::{Location, SceneError};
 use glam::Vec3A;
+use std::fmt;
 use std::path::Path;
+
+/// "`what` (`part`)", formatted only if an error needs it.
+struct Part<D>(D, &'static str);
+
+impl<D: fmt::Display> fmt::Display for Part<D> {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "{} ({})", self.0, self.1)
+    }
+}
 
 /// One whitespace-separated word and where it starts.
 #[derive(Clone, Copy, Debug)]
@@ -83,8 +93,9 @@ impl<'a> Tokens<'a> {
         t
     }
 
-    /// The next word as a finite number; `what` names it in the error.
-    pub(super) fn number(&mut self, what: &str) -> Result<f64, SceneError> {
+    /// The next word as a finite number; `what` names it in the error, and is
+    /// formatted only when there is one (a mesh's vertices are read by the million).
+    pub(super) fn number(&mut self, what: impl fmt::Display) -> Result<f64, SceneError> {
         match self.take() {
             None => Err(self.error(self.end, format!("the file ends where {what} was expected"))),
             Some(t) => match t.text.parse::<f64>() {
@@ -97,9 +108,9 @@ impl<'a> Tokens<'a> {
 
     /// The next word as a number that is finite in f32, the type geometry and
     /// colours are stored in.
-    pub(super) fn number_f32(&mut self, what: &str) -> Result<f32, SceneError> {
+    pub(super) fn number_f32(&mut self, what: impl fmt::Display) -> Result<f32, SceneError> {
         let at = self.peek().map_or(self.end, |t| t.at);
-        let v = self.number(what)?;
+        let v = self.number(&what)?;
         if v.abs() > f32::MAX as f64 {
             return Err(self.error(
                 at,
@@ -112,24 +123,24 @@ impl<'a> Tokens<'a> {
         Ok(v as f32)
     }
 
-    pub(super) fn vec3(&mut self, what: &str) -> Result<Vec3A, SceneError> {
-        let x = self.number_f32(&format!("{what} (x)"))?;
-        let y = self.number_f32(&format!("{what} (y)"))?;
-        let z = self.number_f32(&format!("{what} (z)"))?;
+    pub(super) fn vec3(&mut self, what: impl fmt::Display) -> Result<Vec3A, SceneError> {
+        let x = self.number_f32(Part(&what, "x"))?;
+        let y = self.number_f32(Part(&what, "y"))?;
+        let z = self.number_f32(Part(&what, "z"))?;
         Ok(Vec3A::new(x, y, z))
     }
 
-    pub(super) fn rgb(&mut self, what: &str) -> Result<[f32; 3], SceneError> {
-        let r = self.number_f32(&format!("{what} (red)"))?;
-        let g = self.number_f32(&format!("{what} (green)"))?;
-        let b = self.number_f32(&format!("{what} (blue)"))?;
+    pub(super) fn rgb(&mut self, what: impl fmt::Display) -> Result<[f32; 3], SceneError> {
+        let r = self.number_f32(Part(&what, "red"))?;
+        let g = self.number_f32(Part(&what, "green"))?;
+        let b = self.number_f32(Part(&what, "blue"))?;
         Ok([r, g, b])
     }
 
     /// A vertex count: a whole number of at least 3.
-    pub(super) fn count(&mut self, what: &str) -> Result<usize, SceneError> {
+    pub(super) fn count(&mut self, what: impl fmt::Display) -> Result<usize, SceneError> {
         let at = self.peek().map_or(self.end, |t| t.at);
-        let n = self.number(what)?;
+        let n = self.number(&what)?;
         if n.fract() != 0.0 || !(3.0..=1e7).contains(&n) {
             return Err(self.error(
                 at,
