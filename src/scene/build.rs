@@ -2,8 +2,7 @@
 //! material reference, transform and mesh, and lower the shapes into primitives.
 
 use super::file::*;
-use super::{Camera, Falloff, Light, LightShape, Location, Material, Scene, SceneError};
-use crate::accel::Accel;
+use super::{Camera, Falloff, Light, LightShape, Location, Material, Scene, SceneError, SceneParts};
 use crate::geometry::{Geometry, Primitive, Sphere, Transform, load_obj};
 use crate::ior::Ior;
 use crate::spectrum::{Spectrum, illuminant, planck, rgb_illuminant, rgb_reflectance, rgb_unbounded};
@@ -120,33 +119,20 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
     };
 
     let ambient = Spectrum::sum(lights.iter().map(|l| &l.ambient));
-    let setup_start = std::time::Instant::now();
-    geometry.check_extent().map_err(|message| SceneError::Scene {
-        path: path.to_owned(),
-        message,
-    })?;
-    let warnings: Vec<String> = geometry.precision_warning().into_iter().collect();
-    let accel = Accel::build(geometry);
-    let setup = setup_start.elapsed();
-    let name = path
-        .file_name()
-        .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
-    Ok(Scene {
-        name,
-        camera,
-        lights,
-        materials,
-        background,
-        ambient,
-        accel,
-        render: file.render,
-        inputs: ctx.inputs.take(),
-        times: super::LoadTimes {
-            setup,
-            ..Default::default()
+    Scene::assemble(
+        path,
+        SceneParts {
+            camera,
+            lights,
+            materials,
+            background,
+            ambient,
+            geometry,
+            render: file.render,
+            inputs: ctx.inputs.take(),
+            warnings: Vec::new(),
         },
-        warnings,
-    })
+    )
 }
 
 /// One spectrum written as in a scene file (`0.5`, `{ rgb = [1, 0, 0] }`, …), for

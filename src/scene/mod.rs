@@ -87,7 +87,65 @@ impl Format {
     }
 }
 
+/// What a scene reader produces: everything but the BVH, for [`Scene::assemble`].
+pub(crate) struct SceneParts {
+    pub camera: Camera,
+    pub lights: Vec<Light>,
+    pub materials: Vec<Material>,
+    pub background: Spectrum,
+    /// Σ_L I_L^A, as the format defines it.
+    pub ambient: Spectrum,
+    pub geometry: crate::geometry::Geometry,
+    pub render: RenderOptions,
+    /// The files read besides the scene file itself (meshes, tables).
+    pub inputs: Vec<std::path::PathBuf>,
+    pub warnings: Vec<String>,
+}
+
 impl Scene {
+    /// The one tail of every scene reader: check the geometry's extent, warn where it
+    /// is too small for f32, build the BVH (timed as setup) and name the scene.
+    pub(crate) fn assemble(path: &Path, parts: SceneParts) -> Result<Scene, SceneError> {
+        let SceneParts {
+            camera,
+            lights,
+            materials,
+            background,
+            ambient,
+            geometry,
+            render,
+            inputs,
+            mut warnings,
+        } = parts;
+        geometry.check_extent().map_err(|message| SceneError::Scene {
+            path: path.to_owned(),
+            message,
+        })?;
+        warnings.extend(geometry.precision_warning());
+        let setup_start = Instant::now();
+        let accel = Accel::build(geometry);
+        let setup = setup_start.elapsed();
+        let name = path
+            .file_name()
+            .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+        Ok(Scene {
+            name,
+            camera,
+            lights,
+            materials,
+            background,
+            ambient,
+            accel,
+            render,
+            inputs,
+            times: LoadTimes {
+                setup,
+                ..Default::default()
+            },
+            warnings,
+        })
+    }
+
     /// Read and validate a scene file. Relative paths in it are relative to its folder.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let start = Instant::now();

@@ -2,14 +2,12 @@
 //! materials as spectra, shapes as primitives, and the BVH.
 
 use super::{Nff, Object, Surface};
-use crate::accel::Accel;
 use crate::geometry::{Cone, Geometry, Primitive, Sphere, Transform};
 use crate::ior::Ior;
-use crate::scene::{Falloff, Light, LightShape, LoadTimes, Material, Scene, SceneError};
+use crate::scene::{Falloff, Light, LightShape, Material, Scene, SceneError, SceneParts};
 use crate::spectrum::{Spectrum, rgb_illuminant, rgb_reflectance};
 use glam::Vec3A;
 use std::path::Path;
-use std::time::Instant;
 
 /// The scene snell renders from an NFF file.
 pub(super) fn lower(nff: Nff, path: &Path) -> Result<Scene, SceneError> {
@@ -88,40 +86,27 @@ pub(super) fn lower(nff: Nff, path: &Path) -> Result<Scene, SceneError> {
         }
     }
 
-    geometry.check_extent().map_err(|message| SceneError::Scene {
-        path: path.to_owned(),
-        message,
-    })?;
-    let precision = geometry.precision_warning();
-    let setup_start = Instant::now();
-    let accel = Accel::build(geometry);
-    let setup = setup_start.elapsed();
-    let name = path
-        .file_name()
-        .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
-    let mut warnings: Vec<String> = precision.into_iter().collect();
+    let mut warnings = Vec::new();
     if skipped > 0 {
         warnings.push(format!(
             "{}: skipped {skipped} polygons or triangles with no area",
             path.display()
         ));
     }
-    Ok(Scene {
-        name,
-        camera: nff.camera,
-        lights,
-        materials,
-        background,
-        ambient,
-        accel,
-        render: Default::default(),
-        inputs: Vec::new(),
-        times: LoadTimes {
-            setup,
-            ..Default::default()
+    Scene::assemble(
+        path,
+        SceneParts {
+            camera: nff.camera,
+            lights,
+            materials,
+            background,
+            ambient,
+            geometry,
+            render: Default::default(),
+            inputs: Vec::new(),
+            warnings,
         },
-        warnings,
-    })
+    )
 }
 
 fn material(s: &Surface) -> Material {
