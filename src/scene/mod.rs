@@ -9,6 +9,7 @@ pub mod file;
 mod light;
 mod material;
 pub mod nff;
+mod words;
 
 pub use build::{SpectrumKind, parse_spectrum, parse_spectrum_csv};
 pub use camera::Camera;

@@ -18,13 +18,12 @@
 //!   too); degenerate polygons, which have no area to show, are skipped and counted.
 
 mod lower;
-mod words;
 
+use super::words::{Tokens, split};
 use super::{Camera, Location, Scene, SceneError};
 use crate::geometry::{Cone, PolygonError, triangulate};
 use glam::Vec3A;
 use std::path::Path;
-use words::{Tokens, split};
 
 /// The viewpoint as read, before it becomes a camera.
 #[derive(Clone, Debug, Default)]
@@ -121,19 +120,13 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
 }
 
 fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
-    let (words, end) = split(text);
+    let (words, end) = split(text, Some('#'));
     let mut tok = Tokens {
         words,
         next: 0,
         path,
         end,
     };
-    let invalid = |at: Location, message: String| SceneError::Invalid {
-        path: path.to_owned(),
-        at,
-        message,
-    };
-
     let mut view: Option<(View, Location)> = None;
     let mut background = [0.0f32; 3];
     let mut lights: Vec<PointLight> = Vec::new();
@@ -163,107 +156,21 @@ fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
                 if view.is_none() {
                     return Err(tok.error(t.at, "a material `f` before the viewpoint `v`; NFF puts `v` first"));
                 }
-                let rgb = tok.rgb("the material colour")?;
-                let kd = tok.number_f32("the material's Kd")?;
-                let ks = tok.number_f32("the material's Ks")?;
-                let shine = tok.number_f32("the material's Shine")?;
-                let tr = tok.number_f32("the material's T")?;
-                let ior = tok.number_f32("the material's ior")?;
-                if rgb.iter().chain([kd, ks, tr].iter()).any(|v| *v < 0.0) || shine < 0.0 {
-                    return Err(invalid(
-                        t.at,
-                        "material colour, Kd, Ks, Shine and T must not be negative".into(),
-                    ));
-                }
-                if tr > 0.0 && ior < 1.0 {
-                    return Err(invalid(
-                        t.at,
-                        format!("a transmitting material (T = {tr}) needs ior >= 1 (a solid in air), found {ior}"),
-                    ));
-                }
-                surfaces.push(Surface {
-                    rgb,
-                    kd,
-                    ks,
-                    shine,
-                    t: tr,
-                    ior,
-                });
+                surfaces.push(read_surface(&mut tok, t.at)?);
             }
             "c" | "s" | "p" | "pp" => {
                 if surfaces.is_empty() {
                     return Err(tok.error(t.at, format!("a shape `{}` before any material `f`", t.text)));
                 }
                 let material = (surfaces.len() - 1) as u32;
-                match t.text {
-                    "s" => {
-                        let center = tok.vec3("the sphere centre")?;
-                        let radius = tok.number_f32("the sphere radius")?;
-                        if radius == 0.0 {
-                            return Err(invalid(t.at, "a sphere needs a radius other than 0".into()));
-                        }
-                        objects.push(Object::Sphere {
-                            center,
-                            radius,
-                            material,
-                        });
-                    }
-                    "c" => {
-                        let base = tok.vec3("the cone base")?;
-                        let r_base = tok.number_f32("the cone base radius")?;
-                        let apex = tok.vec3("the cone apex")?;
-                        let r_apex = tok.number_f32("the cone apex radius")?;
-                        let inside = r_base < 0.0 || r_apex < 0.0;
-                        if inside && (r_base > 0.0 || r_apex > 0.0) {
-                            return Err(invalid(
-                                t.at,
-                                format!(
-                                    "cone radii {r_base} and {r_apex}: both must be ≥ 0, or both ≤ 0 (inside only)"
-                                ),
-                            ));
-                        }
-                        if Cone::new(base, r_base.abs(), apex, r_apex.abs(), inside, material).is_none() {
-                            return Err(invalid(
-                                t.at,
-                                "a cone needs distinct end points and a radius other than 0".into(),
-                            ));
-                        }
-                        objects.push(Object::Cone {
-                            base,
-                            r_base,
-                            apex,
-                            r_apex,
-                            material,
-                        });
-                    }
-                    kind => {
-                        let patch = kind == "pp";
-                        let what = if patch { "patch" } else { "polygon" };
-                        let n = tok.count(format_args!("the {what}'s vertex count"))?;
-                        let mut vertices = Vec::with_capacity(n);
-                        let mut normals = Vec::with_capacity(if patch { n } else { 0 });
-                        for i in 0..n {
-                            vertices.push(tok.vec3(format_args!("vertex {} of the {what}'s {n}", i + 1))?);
-                            if patch {
-                                normals
-                                    .push(tok.vec3(format_args!("the normal of vertex {} of the patch's {n}", i + 1))?);
-                            }
-                        }
-                        let triangles = match triangulate(&vertices) {
-                            Ok(tris) => tris,
-                            Err(PolygonError::NoArea) => {
-                                skipped += 1;
-                                continue;
-                            }
-                            Err(e) => return Err(invalid(t.at, e.to_string())),
-                        };
-                        objects.push(Object::Polygon {
-                            vertices,
-                            normals: patch.then_some(normals),
-                            triangles,
-                            material,
-                        });
-                    }
+                let object = match t.text {
+                    "s" => Some(read_sphere(&mut tok, t.at, material)?),
+                    "c" => Some(read_cone(&mut tok, t.at, material)?),
+                    kind => read_polygon(&mut tok, t.at, kind == "pp", material)?,
+                };
+                match object {
+                    Some(o) => objects.push(o),
+                    None => skipped += 1,
                 }
             }
             other => {
@@ -281,7 +188,7 @@ fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
             message: "the file has no viewpoint `v`".into(),
         });
     };
-    let camera = camera(&view).map_err(|m| invalid(view_at, m))?;
+    let camera = camera(&view).map_err(|m| tok.invalid(view_at, m))?;
     Ok(Nff {
         view,
         background,
@@ -291,6 +198,98 @@ fn read(text: &str, path: &Path) -> Result<Nff, SceneError> {
         skipped,
         camera,
     })
+}
+
+/// `f r g b Kd Ks Shine T ior`, the material of the shapes that follow.
+fn read_surface(tok: &mut Tokens, at: Location) -> Result<Surface, SceneError> {
+    let rgb = tok.rgb("the material colour")?;
+    let kd = tok.number_f32("the material's Kd")?;
+    let ks = tok.number_f32("the material's Ks")?;
+    let shine = tok.number_f32("the material's Shine")?;
+    let tr = tok.number_f32("the material's T")?;
+    let ior = tok.number_f32("the material's ior")?;
+    if rgb.iter().chain([kd, ks, tr].iter()).any(|v| *v < 0.0) || shine < 0.0 {
+        return Err(tok.invalid(at, "material colour, Kd, Ks, Shine and T must not be negative"));
+    }
+    if tr > 0.0 && ior < 1.0 {
+        return Err(tok.invalid(
+            at,
+            format!("a transmitting material (T = {tr}) needs ior >= 1 (a solid in air), found {ior}"),
+        ));
+    }
+    Ok(Surface {
+        rgb,
+        kd,
+        ks,
+        shine,
+        t: tr,
+        ior,
+    })
+}
+
+/// `s x y z r`.
+fn read_sphere(tok: &mut Tokens, at: Location, material: u32) -> Result<Object, SceneError> {
+    let center = tok.vec3("the sphere centre")?;
+    let radius = tok.number_f32("the sphere radius")?;
+    if radius == 0.0 {
+        return Err(tok.invalid(at, "a sphere needs a radius other than 0"));
+    }
+    Ok(Object::Sphere {
+        center,
+        radius,
+        material,
+    })
+}
+
+/// `c base r_base apex r_apex`.
+fn read_cone(tok: &mut Tokens, at: Location, material: u32) -> Result<Object, SceneError> {
+    let base = tok.vec3("the cone base")?;
+    let r_base = tok.number_f32("the cone base radius")?;
+    let apex = tok.vec3("the cone apex")?;
+    let r_apex = tok.number_f32("the cone apex radius")?;
+    let inside = r_base < 0.0 || r_apex < 0.0;
+    if inside && (r_base > 0.0 || r_apex > 0.0) {
+        return Err(tok.invalid(
+            at,
+            format!("cone radii {r_base} and {r_apex}: both must be ≥ 0, or both ≤ 0 (inside only)"),
+        ));
+    }
+    if Cone::new(base, r_base.abs(), apex, r_apex.abs(), inside, material).is_none() {
+        return Err(tok.invalid(at, "a cone needs distinct end points and a radius other than 0"));
+    }
+    Ok(Object::Cone {
+        base,
+        r_base,
+        apex,
+        r_apex,
+        material,
+    })
+}
+
+/// `p n` or `pp n` and its vertices (with normals for a patch), triangulated; None
+/// for a polygon with no area, which is skipped and counted.
+fn read_polygon(tok: &mut Tokens, at: Location, patch: bool, material: u32) -> Result<Option<Object>, SceneError> {
+    let what = if patch { "patch" } else { "polygon" };
+    let n = tok.count(format_args!("the {what}'s vertex count"))?;
+    let mut vertices = Vec::with_capacity(n);
+    let mut normals = Vec::with_capacity(if patch { n } else { 0 });
+    for i in 0..n {
+        vertices.push(tok.vec3(format_args!("vertex {} of the {what}'s {n}", i + 1))?);
+        if patch {
+            normals.push(tok.vec3(format_args!("the normal of vertex {} of the patch's {n}", i + 1))?);
+        }
+    }
+    let triangles = match triangulate(&vertices) {
+        Ok(tris) => tris,
+        Err(PolygonError::NoArea) => return Ok(None),
+        Err(e) => return Err(tok.invalid(at, e.to_string())),
+    };
+    Ok(Some(Object::Polygon {
+        vertices,
+        normals: patch.then_some(normals),
+        triangles,
+        material,
+    }))
 }
 
 fn read_view(tok: &mut Tokens) -> Result<View, SceneError> {

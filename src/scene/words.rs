@@ -1,6 +1,6 @@
-//! The words of an NFF file, each with its line and column, comments removed, and
-//! the typed reads the parser makes of them (numbers, vectors, colours, counts),
-//! each with an error that says what was expected where.
+//! The words of a line-oriented scene file (NFF today), each with its line and
+//! column, comments removed, and the typed reads a reader makes of them (numbers,
+//! vectors, colours, counts), each with an error that says what was expected where.
 
 use crate::scene::{Location, SceneError};
 use glam::Vec3A;
@@ -18,26 +18,30 @@ impl<D: fmt::Display> fmt::Display for Part<D> {
 
 /// One whitespace-separated word and where it starts.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Token<'a> {
-    pub(super) text: &'a str,
-    pub(super) at: Location,
+pub(crate) struct Token<'a> {
+    pub(crate) text: &'a str,
+    pub(crate) at: Location,
 }
 
 /// The words of an NFF file, comments removed.
-pub(super) struct Tokens<'a> {
-    pub(super) words: Vec<Token<'a>>,
-    pub(super) next: usize,
-    pub(super) path: &'a Path,
+pub(crate) struct Tokens<'a> {
+    pub(crate) words: Vec<Token<'a>>,
+    pub(crate) next: usize,
+    pub(crate) path: &'a Path,
     /// Where the file ends, for "the file ends inside …" errors.
-    pub(super) end: Location,
+    pub(crate) end: Location,
 }
 
-pub(super) fn split(text: &str) -> (Vec<Token<'_>>, Location) {
+/// The words of `text`, and where it ends. Each line is cut at `comment`, when given.
+pub(crate) fn split(text: &str, comment: Option<char>) -> (Vec<Token<'_>>, Location) {
     let mut words = Vec::new();
     let mut line_no = 0;
     for (i, line) in text.lines().enumerate() {
         line_no = i + 1;
-        let line = line.split('#').next().unwrap_or("");
+        let line = match comment {
+            Some(c) => line.split(c).next().unwrap_or(""),
+            None => line,
+        };
         // One pass over the line's characters, counting columns as it goes (a
         // one-line file of a million words stays linear).
         let mut start: Option<(usize, usize)> = None;
@@ -75,7 +79,7 @@ pub(super) fn split(text: &str) -> (Vec<Token<'_>>, Location) {
 }
 
 impl<'a> Tokens<'a> {
-    pub(super) fn error(&self, at: Location, message: impl Into<String>) -> SceneError {
+    pub(crate) fn error(&self, at: Location, message: impl Into<String>) -> SceneError {
         SceneError::Syntax {
             path: self.path.to_owned(),
             at,
@@ -83,11 +87,20 @@ impl<'a> Tokens<'a> {
         }
     }
 
-    pub(super) fn peek(&self) -> Option<Token<'a>> {
+    /// A value that reads but makes no valid scene, at `at`.
+    pub(crate) fn invalid(&self, at: Location, message: impl Into<String>) -> SceneError {
+        SceneError::Invalid {
+            path: self.path.to_owned(),
+            at,
+            message: message.into(),
+        }
+    }
+
+    pub(crate) fn peek(&self) -> Option<Token<'a>> {
         self.words.get(self.next).copied()
     }
 
-    pub(super) fn take(&mut self) -> Option<Token<'a>> {
+    pub(crate) fn take(&mut self) -> Option<Token<'a>> {
         let t = self.peek();
         self.next += t.is_some() as usize;
         t
@@ -95,7 +108,7 @@ impl<'a> Tokens<'a> {
 
     /// The next word as a finite number; `what` names it in the error, and is
     /// formatted only when there is one (a mesh's vertices are read by the million).
-    pub(super) fn number(&mut self, what: impl fmt::Display) -> Result<f64, SceneError> {
+    pub(crate) fn number(&mut self, what: impl fmt::Display) -> Result<f64, SceneError> {
         match self.take() {
             None => Err(self.error(self.end, format!("the file ends where {what} was expected"))),
             Some(t) => match t.text.parse::<f64>() {
@@ -108,7 +121,7 @@ impl<'a> Tokens<'a> {
 
     /// The next word as a number that is finite in f32, the type geometry and
     /// colours are stored in.
-    pub(super) fn number_f32(&mut self, what: impl fmt::Display) -> Result<f32, SceneError> {
+    pub(crate) fn number_f32(&mut self, what: impl fmt::Display) -> Result<f32, SceneError> {
         let at = self.peek().map_or(self.end, |t| t.at);
         let v = self.number(&what)?;
         if v.abs() > f32::MAX as f64 {
@@ -116,21 +129,21 @@ impl<'a> Tokens<'a> {
                 at,
                 format!(
                     "{what} is {}, beyond the largest single-precision number (3.4e38)",
-                    crate::scene::file::short(v)
+                    super::file::short(v)
                 ),
             ));
         }
         Ok(v as f32)
     }
 
-    pub(super) fn vec3(&mut self, what: impl fmt::Display) -> Result<Vec3A, SceneError> {
+    pub(crate) fn vec3(&mut self, what: impl fmt::Display) -> Result<Vec3A, SceneError> {
         let x = self.number_f32(Part(&what, "x"))?;
         let y = self.number_f32(Part(&what, "y"))?;
         let z = self.number_f32(Part(&what, "z"))?;
         Ok(Vec3A::new(x, y, z))
     }
 
-    pub(super) fn rgb(&mut self, what: impl fmt::Display) -> Result<[f32; 3], SceneError> {
+    pub(crate) fn rgb(&mut self, what: impl fmt::Display) -> Result<[f32; 3], SceneError> {
         let r = self.number_f32(Part(&what, "red"))?;
         let g = self.number_f32(Part(&what, "green"))?;
         let b = self.number_f32(Part(&what, "blue"))?;
@@ -138,7 +151,7 @@ impl<'a> Tokens<'a> {
     }
 
     /// A vertex count: a whole number of at least 3.
-    pub(super) fn count(&mut self, what: impl fmt::Display) -> Result<usize, SceneError> {
+    pub(crate) fn count(&mut self, what: impl fmt::Display) -> Result<usize, SceneError> {
         let at = self.peek().map_or(self.end, |t| t.at);
         let n = self.number(&what)?;
         if n.fract() != 0.0 || !(3.0..=1e7).contains(&n) {
@@ -150,7 +163,7 @@ impl<'a> Tokens<'a> {
         Ok(n as usize)
     }
 
-    pub(super) fn next_is_number(&self) -> bool {
+    pub(crate) fn next_is_number(&self) -> bool {
         self.peek().is_some_and(|t| t.text.parse::<f64>().is_ok())
     }
 }
