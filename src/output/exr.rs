@@ -76,22 +76,49 @@ impl ImageWriter for ExrWriter {
             path: out.to_owned(),
             message,
         };
-        // The exr crate compresses on a pool of its own with a thread per core; it
-        // takes no thread count. With fewer threads asked for than there are cores,
-        // compress on this thread alone, so snell never uses more cores than asked.
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         let mut bytes = std::io::Cursor::new(Vec::new());
-        let writer = image.write();
-        let writer = if info.threads.is_some_and(|n| n < cores) {
-            writer.non_parallel()
-        } else {
-            writer
-        };
-        writer.to_buffered(&mut bytes).map_err(|e| encode(e.to_string()))?;
+        compress(&image, info.threads, &mut bytes).map_err(|e| encode(e.to_string()))?;
         let mut bytes = bytes.into_inner();
         sort_header_attributes(&mut bytes).map_err(|m| encode(m.into()))?;
         write_atomically(out, &bytes)
     }
+}
+
+/// Encode `image` into `out`, compressing its blocks on `threads` threads (all
+/// cores when None). This is the exr crate's own `to_buffered`, but with a pool of
+/// the size asked for: the crate's pool always has a thread per core.
+fn compress<'img, L>(
+    image: &'img Image<L>,
+    threads: Option<usize>,
+    out: &mut std::io::Cursor<Vec<u8>>,
+) -> exr::error::UnitResult
+where
+    L: exr::image::write::layers::WritableLayers<'img>,
+{
+    use exr::block::writer::{ChunksWriter, ParallelBlocksCompressor};
+    use exr::image::write::layers::LayersWriter;
+    let headers = image.write().infer_meta_data();
+    let layers = image.layer_data.create_writer(&headers);
+    exr::block::write(out, headers, true, |meta, chunk_writer| {
+        let blocks = meta.collect_ordered_block_data(|block| layers.extract_uncompressed_block(&meta.headers, block));
+        let pool = || {
+            let mut b = rayon::ThreadPoolBuilder::new();
+            if let Some(n) = threads {
+                b = b.num_threads(n);
+            }
+            b.build()
+        };
+        // None when compression would not pay (an uncompressed file) or no pool
+        // could be made: then one thread, as the crate does.
+        let mut writer = chunk_writer.on_progress(|_| ());
+        if let Some(mut parallel) = ParallelBlocksCompressor::new_with_thread_pool(&meta, &mut writer, pool) {
+            for (index, block) in blocks {
+                parallel.add_block_to_compression_queue(index, block)?;
+            }
+            return Ok(());
+        }
+        writer.compress_all_blocks_sequential(&meta, blocks)
+    })
 }
 
 /// Put the header's attributes in name order, in place.
