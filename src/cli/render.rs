@@ -56,10 +56,7 @@ pub struct RenderArgs {
 /// Render `args.scene`, or the given built-in scene text.
 pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
     interrupt::install();
-    // Validate the flags before any work
-    if args.threads.is_some_and(|t| t == 0 || t as usize > MAX_THREADS) {
-        bail!("--threads must be from 1 to {MAX_THREADS}");
-    }
+    // Validate the flags before any work (clap has checked each one's range)
     let output = match &args.output {
         Some(o) => o.clone(),
         None => PathBuf::from(args.scene.file_stem().unwrap_or("snell".as_ref())).with_extension("exr"),

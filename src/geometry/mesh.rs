@@ -141,7 +141,7 @@ fn first_non_finite_vertex(bytes: &[u8]) -> Option<(usize, usize)> {
 }
 
 /// Every model in OBJ text as one mesh.
-pub fn parse_obj(bytes: &[u8]) -> Result<MeshData, tobj::LoadError> {
+fn parse_obj(bytes: &[u8]) -> Result<MeshData, tobj::LoadError> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,

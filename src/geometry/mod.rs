@@ -13,7 +13,7 @@ mod transform;
 mod triangle;
 
 pub use cone::Cone;
-pub use mesh::{MeshData, MeshError, load_obj, parse_obj, read_obj};
+pub use mesh::{MeshData, MeshError, load_obj, read_obj};
 pub use polygon::{PolygonError, triangulate};
 pub use sphere::Sphere;
 pub use transform::Transform;
