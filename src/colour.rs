@@ -113,9 +113,88 @@ impl ColourSpace {
 
     /// A converter for many pixels: the matrix computed once.
     pub fn converter(self) -> impl Fn([f64; 3]) -> [f64; 3] {
-        let m = self.rgb_from_xyz();
+        self.converter_adapted(Adaptation::None)
+    }
+
+    /// The matrix taking snell's XYZ (D65-relative) to this space's RGB, with the
+    /// white adapted from D65 to the space's white by `adapt`. Spaces whose white is
+    /// D65 (sRGB, Rec.2020) and XYZ itself are never adapted.
+    pub fn rgb_from_xyz_adapted(self, adapt: Adaptation) -> [[f64; 3]; 3] {
+        let m = DMat3::from_cols_array_2d(&self.rgb_from_xyz()).transpose();
+        let white = self.chromaticities().white;
+        let m = match adapt.cone_matrix() {
+            Some(cone) if self != ColourSpace::Xyz && white != D65_XY => m * von_kries(cone, D65_XY, white),
+            _ => m,
+        };
+        let r = m.transpose().to_cols_array_2d();
+        [r[0], r[1], r[2]]
+    }
+
+    /// [`ColourSpace::converter`] with the white adapted by `adapt`.
+    pub fn converter_adapted(self, adapt: Adaptation) -> impl Fn([f64; 3]) -> [f64; 3] {
+        let m = self.rgb_from_xyz_adapted(adapt);
         move |xyz| std::array::from_fn(|i| m[i][0] * xyz[0] + m[i][1] * xyz[1] + m[i][2] * xyz[2])
     }
+
+    /// The OpenEXR 3.4 `colorInteropID` of the space (the Color Interop Forum's
+    /// identifiers for scene-referred linear spaces).
+    pub fn interop_id(self) -> &'static str {
+        match self {
+            ColourSpace::LinearSrgb => "lin_rec709_scene",
+            ColourSpace::LinearRec2020 => "lin_rec2020_scene",
+            ColourSpace::AcesCg => "lin_ap1_scene",
+            ColourSpace::Aces2065_1 => "lin_ap0_scene",
+            ColourSpace::Xyz => "lin_ciexyzd65_scene",
+        }
+    }
+}
+
+/// How the white is carried from D65 (the film's) to an output space's own white.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Adaptation {
+    /// Keep XYZ as it is: a D65 neutral comes out slightly coloured in ACES spaces.
+    None,
+    /// The Bradford cone space (Lam 1985), as ACES and ICC use.
+    #[default]
+    Bradford,
+    /// CIECAM02's CAT02 cone space (CIE 159:2004).
+    Cat02,
+}
+
+impl Adaptation {
+    pub fn key(self) -> &'static str {
+        match self {
+            Adaptation::None => "none",
+            Adaptation::Bradford => "bradford",
+            Adaptation::Cat02 => "cat02",
+        }
+    }
+
+    /// XYZ → cone response, rows first (published matrices, data/README.md).
+    fn cone_matrix(self) -> Option<DMat3> {
+        let rows = match self {
+            Adaptation::None => return None,
+            Adaptation::Bradford => [
+                [0.8951, 0.2664, -0.1614],
+                [-0.7502, 1.7135, 0.0367],
+                [0.0389, -0.0685, 1.0296],
+            ],
+            Adaptation::Cat02 => [
+                [0.7328, 0.4296, -0.1624],
+                [-0.7036, 1.6975, 0.0061],
+                [0.0030, 0.0136, 0.9834],
+            ],
+        };
+        Some(DMat3::from_cols_array_2d(&rows).transpose())
+    }
+}
+
+/// The von Kries transform in the cone space `cone` from white `from` to white `to`
+/// (both xy, Y = 1): XYZ → XYZ.
+fn von_kries(cone: DMat3, from: [f64; 2], to: [f64; 2]) -> DMat3 {
+    let xyz = |[x, y]: [f64; 2]| DVec3::new(x / y, 1.0, (1.0 - x - y) / y);
+    let (src, dst) = (cone * xyz(from), cone * xyz(to));
+    cone.inverse() * DMat3::from_diagonal(dst / src) * cone
 }
 
 /// The normalised primary matrix: RGB → XYZ for primaries and white given as xy,

@@ -99,6 +99,10 @@ pub struct RenderOptions {
     #[arg(long, value_name = "DEG", value_parser = parse_tolerance)]
     #[serde(default, deserialize_with = "tolerance")]
     pub dispersion_tolerance: Option<f64>,
+    /// Pixel filter: box (each sample in its own pixel), gaussian or mitchell
+    /// [default: the scene's, else box].
+    #[arg(long, value_enum)]
+    pub filter: Option<crate::film::Filter>,
     /// Follow the SPD procedure: one ray per pixel corner averaged into pixels,
     /// depth 5, no adaptive cutoff, classic shading.
     #[arg(long, conflicts_with = "spp")]
@@ -121,6 +125,7 @@ impl RenderOptions {
             seed: self.seed.or(file.seed),
             dispersion: self.dispersion.or(file.dispersion),
             dispersion_tolerance: self.dispersion_tolerance.or(file.dispersion_tolerance),
+            filter: self.filter.or(file.filter),
             spd: self.spd || file.spd,
         }
     }

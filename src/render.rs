@@ -4,10 +4,11 @@
 //! sample), and rows are assembled in order, so the image has the same bits for any
 //! number of threads.
 
-use crate::film::{Film, FilmRow};
+use crate::film::{Accum, Film, FilmSample, FilmSpec, Layers, Window};
 use crate::integrator::{Integrator, RayCounts};
 use crate::sampler::{SampleRng, jitter, strata};
-use crate::scene::Scene;
+use crate::scene::{Camera, Scene};
+use crate::spectrum::{Illuminant, SampledSpectrum, Spectrum, illuminant};
 use crate::settings::{PixelSampling, RenderSettings};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
@@ -69,6 +70,30 @@ impl Tally {
     }
 }
 
+/// What a render writes into its film beyond the defaults: the window, the layers,
+/// alpha, and a checkpoint callback.
+pub struct FilmOptions<'a> {
+    /// The pixels to render; None for the whole image.
+    pub window: Option<Window>,
+    pub layers: Layers,
+    /// Camera rays that miss every surface add no colour (the background is seen
+    /// only in reflections and through glass), so that alpha can be coverage.
+    pub transparent_background: bool,
+    /// Called with the film so far, at most once per interval (between bands of rows).
+    pub checkpoint: Option<(Duration, &'a (dyn Fn(&Film) + Sync))>,
+}
+
+impl Default for FilmOptions<'_> {
+    fn default() -> Self {
+        FilmOptions {
+            window: None,
+            layers: Layers::default(),
+            transparent_background: false,
+            checkpoint: None,
+        }
+    }
+}
+
 /// Render `scene` with `settings`; `on_row` is called once per finished row (for a
 /// progress bar), from any thread.
 pub fn render(scene: &Scene, settings: &RenderSettings, on_row: &(dyn Fn() + Sync)) -> Rendered {
@@ -83,58 +108,145 @@ pub fn render_until(
     on_row: &(dyn Fn() + Sync),
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Option<Rendered> {
+    render_film(scene, settings, &FilmOptions::default(), on_row, stop)
+}
+
+/// The film's layout for a render of `scene`: its window, filter and layers, and the
+/// materials' albedos.
+pub fn film_spec(scene: &Scene, settings: &RenderSettings, options: &FilmOptions) -> FilmSpec {
+    let d65 = illuminant(Illuminant::D65);
+    let y65 = d65.luminance();
+    let albedo = scene
+        .materials
+        .iter()
+        .map(|m| {
+            let r = if m.diffuse.is_zero() {
+                Spectrum::sum([&m.specular, &m.transmission].into_iter())
+            } else {
+                m.diffuse.clone()
+            };
+            Spectrum::from_fn(|l| (r.eval(l as f32) * d65.eval(l as f32)) as f64 / y65).xyz()
+        })
+        .collect();
+    FilmSpec {
+        width: settings.width,
+        height: settings.height,
+        window: options.window.unwrap_or(Window::full(settings.width, settings.height)),
+        filter: settings.filter,
+        layers: options.layers.clone(),
+        albedo,
+    }
+}
+
+/// One camera sample, from pixel and sample index to what the film keeps: the one
+/// per-sample function of both render loops.
+struct SampleMaker<'a> {
+    integrator: &'a Integrator<'a>,
+    camera: Camera,
+    settings: &'a RenderSettings,
+    spec: &'a FilmSpec,
+    strata: (u32, u32),
+    transparent_background: bool,
+}
+
+impl SampleMaker<'_> {
+    /// Sample `s` of pixel (x, y); None (and counted) when its radiance is not finite.
+    fn sample(&self, x: u32, y: u32, s: u32, tally: &mut Tally) -> Option<FilmSample> {
+        let settings = self.settings;
+        let (nx, ny) = self.strata;
+        let pixel = y as u64 * settings.width as u64 + x as u64;
+        let mut rng = SampleRng::new(settings.seed, pixel, s as u64);
+        // Stratified position in the pixel
+        let (sx, sy) = (s % nx, s / nx);
+        let fx = x as f32 + (sx as f32 + rng.uniform()) / nx as f32;
+        let fy = y as f32 + (sy as f32 + rng.uniform()) / ny as f32;
+        // Wavelengths for this sample, stratified over the pixel's samples
+        let wavelengths = self.integrator.wavelengths();
+        let wl = wavelengths.sample(jitter(settings.seed, pixel, s, settings.spp, rng.uniform()));
+        // Trace
+        let mut sample = self.integrator.camera_sample(&self.camera.ray(fx, fy), wl, &mut tally.counts);
+        if self.transparent_background && sample.first.is_none() {
+            sample.l = SampledSpectrum::ZERO;
+        }
+        let xyz = wl.to_xyz(&sample.l);
+        tally
+            .finite(&xyz, (x, y, s))
+            .then(|| self.spec.sample(fx as f64, fy as f64, wl, xyz, &sample))
+    }
+}
+
+/// Rows traced in parallel before their buffers are added into the film: enough to
+/// keep every thread busy, few enough that the buffers stay small and checkpoints
+/// come often.
+fn band_rows() -> usize {
+    (rayon::current_num_threads() * 8).max(16)
+}
+
+/// Render the film `options` describe.
+pub fn render_film(
+    scene: &Scene,
+    settings: &RenderSettings,
+    options: &FilmOptions,
+    on_row: &(dyn Fn() + Sync),
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Option<Rendered> {
     if settings.pixel_sampling == PixelSampling::Corners {
         return render_corners(scene, settings, on_row, stop);
     }
     let spectral_start = Instant::now();
-    let camera = scene.camera.with_resolution(settings.width, settings.height);
+    let spec = film_spec(scene, settings, options);
     let integrator = Integrator::new(scene, settings).with_stop(stop);
     let spectral_time = spectral_start.elapsed();
     let start = Instant::now();
-    let wavelengths = integrator.wavelengths();
-    let (nx, ny) = strata(settings.spp);
-
-    let rows: Vec<(FilmRow, Tally)> = (0..settings.height)
-        .into_par_iter()
-        .map(|y| {
-            let mut row = FilmRow::new(settings.width);
-            let mut tally = Tally::default();
-            for x in 0..settings.width {
-                if stop() {
-                    break;
-                }
-                let pixel = y as u64 * settings.width as u64 + x as u64;
-                for s in 0..settings.spp {
-                    let mut rng = SampleRng::new(settings.seed, pixel, s as u64);
-                    // Stratified position in the pixel
-                    let (sx, sy) = (s % nx, s / nx);
-                    let fx = x as f32 + (sx as f32 + rng.uniform()) / nx as f32;
-                    let fy = y as f32 + (sy as f32 + rng.uniform()) / ny as f32;
-                    // Wavelengths for this sample, stratified over the pixel's samples
-                    let wl = wavelengths.sample(jitter(settings.seed, pixel, s, settings.spp, rng.uniform()));
-                    // Trace and add to the film
-                    let (l, hit) = integrator.camera_ray(&camera.ray(fx, fy), wl, &mut tally.counts);
-                    let xyz = wl.to_xyz(&l);
-                    if tally.finite(&xyz, (x, y, s)) {
-                        row.add_sample(x as usize, xyz, hit);
+    let maker = SampleMaker {
+        integrator: &integrator,
+        camera: scene.camera.with_resolution(settings.width, settings.height),
+        settings,
+        spec: &spec,
+        strata: strata(settings.spp),
+        transparent_background: options.transparent_background,
+    };
+    let columns = spec.source_columns();
+    let rows: Vec<u32> = spec.source_rows().collect();
+    let mut film = spec.accum();
+    let mut total = Tally::default();
+    let mut last_checkpoint = Instant::now();
+    for band in rows.chunks(band_rows()) {
+        let done: Vec<(Accum, Tally)> = band
+            .par_iter()
+            .map(|&y| {
+                let mut acc = spec.row_accum(y);
+                let mut tally = Tally::default();
+                for x in columns.clone() {
+                    if stop() {
+                        break;
+                    }
+                    for s in 0..settings.spp {
+                        if let Some(sample) = maker.sample(x, y, s, &mut tally) {
+                            spec.add(&mut acc, &sample);
+                        }
                     }
                 }
-            }
-            on_row();
-            (row, tally)
-        })
-        .collect();
-
-    let mut total = Tally::default();
-    let mut film_rows = Vec::with_capacity(rows.len());
-    for (row, tally) in rows {
-        total.add(&tally);
-        film_rows.push(row);
+                on_row();
+                (acc, tally)
+            })
+            .collect();
+        for (acc, tally) in &done {
+            spec.fold(&mut film, acc);
+            total.add(tally);
+        }
+        if stop() {
+            return None;
+        }
+        if let Some((every, write)) = options.checkpoint
+            && last_checkpoint.elapsed() >= every
+            && band.last() != rows.last()
+        {
+            write(&spec.finish(&film));
+            last_checkpoint = Instant::now();
+        }
     }
-    if stop() {
-        return None;
-    }
-    let film = Film::from_rows(settings.width, settings.height, film_rows, settings.spp);
+    let film = spec.finish(&film);
     Some(total.into_rendered(film, &integrator, spectral_time, start))
 }
 
@@ -183,20 +295,25 @@ fn render_corners(
     for (_, tally) in &rows {
         total.add(tally);
     }
-    let film_rows = rows
-        .windows(2)
-        .map(|pair| {
-            let mut row = FilmRow::new(settings.width);
-            for x in 0..settings.width as usize {
-                for corners in [&pair[0].0, &pair[1].0] {
-                    for (xyz, hit) in &corners[x..x + 2] {
-                        row.add_sample(x, *xyz, *hit);
+    // Each pixel is the mean of its four corners, summed in a fixed order.
+    let (w, h) = (settings.width as usize, settings.height as usize);
+    let mut xyz = Vec::with_capacity(w * h);
+    let mut coverage = Vec::with_capacity(w * h);
+    for pair in rows.windows(2) {
+        for x in 0..w {
+            let (mut sum, mut hits) = ([0.0f64; 3], 0u32);
+            for corners in [&pair[0].0, &pair[1].0] {
+                for (c, hit) in &corners[x..x + 2] {
+                    for (s, v) in sum.iter_mut().zip(c) {
+                        *s += v;
                     }
+                    hits += *hit as u32;
                 }
             }
-            row
-        })
-        .collect();
-    let film = Film::from_rows(settings.width, settings.height, film_rows, 4);
+            xyz.push(sum.map(|c| c * 0.25));
+            coverage.push((hits as f64 * 0.25) as f32);
+        }
+    }
+    let film = Film::beauty(settings.width, settings.height, xyz, coverage);
     Some(total.into_rendered(film, &integrator, spectral_time, start))
 }

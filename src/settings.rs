@@ -3,6 +3,7 @@
 //! table, then the defaults below.
 
 use crate::options::{Dispersion, MAX_DEPTH, MAX_RESOLUTION, MAX_SPP, MAX_TOLERANCE_DEG, RenderOptions, ShadingMode};
+use crate::film::Filter;
 use crate::scene::Scene;
 use crate::spectrum::{MAX_WAVELENGTHS, WavelengthSampling};
 
@@ -37,6 +38,7 @@ pub struct RenderSettings {
     /// Adaptive splitting: the largest angle, in radians, between the refracted
     /// directions of the first and last wavelength that one ray may carry.
     pub dispersion_tolerance: f32,
+    pub filter: Filter,
 }
 
 /// Where in each pixel the camera rays go.
@@ -65,6 +67,8 @@ pub enum SettingsError {
     BadTolerance(f64),
     #[error("--spd traces one ray per pixel corner; it takes no --spp")]
     SpdSpp,
+    #[error("--spd averages pixel corners; it takes no --filter")]
+    SpdFilter,
     #[error("the image would have {0} pixels; at most 2^31 are supported")]
     TooLarge(u64),
 }
@@ -95,6 +99,9 @@ impl RenderSettings {
         }
         if spd && o.spp.is_some_and(|s| s != 1) {
             return Err(SettingsError::SpdSpp);
+        }
+        if spd && cli.filter.is_some_and(|f| f != Filter::Box) {
+            return Err(SettingsError::SpdFilter);
         }
         let spp = if spd { 1 } else { o.spp.unwrap_or(1) };
         range("spp", 1, MAX_SPP as u64, spp as u64)?;
@@ -146,6 +153,7 @@ impl RenderSettings {
             },
             dispersion: o.dispersion.unwrap_or_default(),
             dispersion_tolerance: tolerance,
+            filter: if spd { Filter::Box } else { o.filter.unwrap_or_default() },
         })
     }
 }

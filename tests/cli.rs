@@ -7,8 +7,11 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn run(args: &[&str], cwd: &Path) -> Output {
+    // SOURCE_DATE_EPOCH fixes the header's date and leaves out the render time, so
+    // that whole files can be compared byte for byte.
     Command::new(snell_bin())
         .args(args)
+        .env("SOURCE_DATE_EPOCH", "1700000000")
         .current_dir(cwd)
         .output()
         .expect("snell runs")

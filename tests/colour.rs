@@ -271,6 +271,7 @@ fn scene_sampling_gives_the_same_bits_on_1_and_2_threads() {
         let o = std::process::Command::new(snell_bin())
             .args(["render", path.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"])
             .args(["--spp", "4", "--threads", threads])
+            .env("SOURCE_DATE_EPOCH", "1700000000")
             .current_dir(data_dir())
             .output()
             .unwrap();

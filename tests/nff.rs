@@ -436,6 +436,7 @@ fn spd_mode_is_deterministic_across_threads() {
                 "128",
             ])
             .args(["--threads", threads, "--quiet", "-o", out.to_str().unwrap()])
+            .env("SOURCE_DATE_EPOCH", "1700000000")
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

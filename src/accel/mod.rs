@@ -50,8 +50,13 @@ impl Boundable for PaddedBox {
 pub struct Accel {
     parts: Vec<Part>,
     prims: Vec<Primitive>,
+    /// The object each primitive belongs to, in the same order.
+    objects: Vec<u32>,
     normals: Vec<[Vec3A; 3]>,
 }
+
+/// A primitive and its object, as the build moves them.
+type Item = (Primitive, u32);
 
 /// One BVH, over `prims[first..]` in its leaf order.
 struct Part {
@@ -93,9 +98,9 @@ pub fn depth(bvh: &CwBvh) -> u32 {
 
 /// The primitives in two halves, split at the median centre along the axis on which
 /// the centres spread most.
-fn split_median(mut prims: Vec<Primitive>) -> (Vec<Primitive>, Vec<Primitive>) {
-    let centre = |p: &Primitive| {
-        let (lo, hi) = p.bounds();
+fn split_median(mut prims: Vec<Item>) -> (Vec<Item>, Vec<Item>) {
+    let centre = |p: &Item| {
+        let (lo, hi) = p.0.bounds();
         (lo + hi) * 0.5
     };
     let (mut lo, mut hi) = (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY));
@@ -129,11 +134,13 @@ pub enum Crossing {
 impl Accel {
     /// Build the BVH (or two) over `geometry`.
     pub fn build(geometry: Geometry) -> Accel {
-        let Geometry { prims, normals } = geometry;
-        let (core, outliers) = split_outliers(prims);
+        let objects = geometry.object_of_each();
+        let Geometry { prims, normals, .. } = geometry;
+        let (core, outliers) = split_outliers(prims.into_iter().zip(objects).collect());
         let mut out = Accel {
             parts: Vec::new(),
             prims: Vec::new(),
+            objects: Vec::new(),
             normals,
         };
         for group in [core, outliers] {
@@ -145,12 +152,12 @@ impl Accel {
     }
 
     /// A BVH over `prims`, appended.
-    fn add_part(&mut self, prims: Vec<Primitive>) {
+    fn add_part(&mut self, prims: Vec<Item>) {
         let boxes: Vec<PaddedBox> = prims
             .iter()
             .enumerate()
             .map(|(i, p)| {
-                let (lo, hi) = p.bounds();
+                let (lo, hi) = p.0.bounds();
                 let rounding = lo.abs().max(hi.abs()) * BOX_PADDING + Vec3A::splat(f32::MIN_POSITIVE);
                 let tie_break = (hi - lo) * (TIE_BREAK * crate::sampler::unit_hash(i as u64));
                 let pad = rounding + tie_break;
@@ -185,8 +192,11 @@ impl Accel {
         }
         // Lay the primitives out in leaf order so a leaf index is a primitive index.
         let first = self.prims.len();
-        self.prims
-            .extend(bvh.primitive_indices.iter().map(|&i| prims[i as usize].clone()));
+        for &i in &bvh.primitive_indices {
+            let (prim, object) = &prims[i as usize];
+            self.prims.push(prim.clone());
+            self.objects.push(*object);
+        }
         self.parts.push(Part { bvh, first });
     }
 
@@ -222,11 +232,13 @@ impl Accel {
             ControlFlow::Continue(())
         });
         let (id, t, b) = best?;
-        Some(match &self.prims[id] {
+        let mut hit = match &self.prims[id] {
             Primitive::Triangle(tri) => tri.surface(&TriangleHit { t, b }, &self.normals),
             Primitive::Sphere(s) => s.surface(ray, t),
             Primitive::Cone(c) => c.surface(ray, t),
-        })
+        };
+        hit.object = self.objects[id];
+        Some(hit)
     }
 
     /// Walk every surface crossing in `(0, tmax)` in no particular order, calling
@@ -315,14 +327,14 @@ fn octant_direction(ray: &Ray) -> Vec3A {
 
 /// The primitives in the core of the scene, and the outliers far outside it
 /// ([`OUTLIER_DISTANCE`]); none are outliers in a scene of fewer than 8 primitives.
-fn split_outliers(prims: Vec<Primitive>) -> (Vec<Primitive>, Vec<Primitive>) {
+fn split_outliers(prims: Vec<Item>) -> (Vec<Item>, Vec<Item>) {
     if prims.len() < 8 {
         return (prims, Vec::new());
     }
     let centres: Vec<Vec3A> = prims
         .iter()
         .map(|p| {
-            let (lo, hi) = p.bounds();
+            let (lo, hi) = p.0.bounds();
             (lo + hi) * 0.5
         })
         .collect();
@@ -337,11 +349,11 @@ fn split_outliers(prims: Vec<Primitive>) -> (Vec<Primitive>, Vec<Primitive>) {
     }
     let centre = (lo + hi) * 0.5;
     let reach = (hi - lo).max_element().max(f32::MIN_POSITIVE) * OUTLIER_DISTANCE;
-    let far = |p: &Primitive| {
-        let (a, b) = p.bounds();
+    let far = |p: &Item| {
+        let (a, b) = p.0.bounds();
         (a - centre).abs().max((b - centre).abs()).max_element() > reach
     };
-    let (outliers, core): (Vec<Primitive>, Vec<Primitive>) = prims.into_iter().partition(far);
+    let (outliers, core): (Vec<Item>, Vec<Item>) = prims.into_iter().partition(far);
     if core.is_empty() {
         return (outliers, Vec::new());
     }

@@ -7,7 +7,10 @@ use crate::options::{MAX_DEPTH, MAX_THREADS, RenderOptions, STACK_PER_DEPTH};
 use crate::output::{
     ExrWriter, FilmJsonWriter, ImageInfo, ImageWriter, PngWriter, Target, check_outputs, write_text_atomically,
 };
-use crate::render::render_until;
+use crate::colour::Adaptation;
+use crate::film::{Aov, Bins, Film, Layers, Window};
+use crate::output::Codec;
+use crate::render::{FilmOptions, render_film};
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::stats::Report;
@@ -51,6 +54,97 @@ pub struct RenderArgs {
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub exr: ExrArgs,
+}
+
+/// What goes into the EXR besides the beauty image (docs/output.md).
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct ExrArgs {
+    /// Data passes, comma-separated, or `all`: Z, P, N, Ng, albedo, objectId,
+    /// materialId, coverage, reflect, refract.
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_aov)]
+    pub aov: Vec<Vec<Aov>>,
+    /// Cryptomatte object and material layers (CryptoObject, CryptoMaterial).
+    #[arg(long)]
+    pub cryptomatte: bool,
+    /// Spectral layers in the Fichet et al. 2021 layout (`S0.<λ>nm` channels).
+    #[arg(long)]
+    pub spectral: bool,
+    /// Width of the spectral bins, 1 to 470 nm.
+    #[arg(long, value_name = "NM", default_value_t = 10.0, value_parser = parse_bin)]
+    pub spectral_bin: f64,
+    /// Alpha: `auto` is coverage when the background is black, else 1; `coverage`
+    /// is always coverage, and camera rays that miss then add no colour.
+    #[arg(long, value_enum, default_value_t = AlphaMode::Auto)]
+    pub alpha: AlphaMode,
+    /// White adaptation from D65 to the output space's white.
+    #[arg(long, value_enum, default_value_t = Adaptation::Bradford)]
+    pub adapt: Adaptation,
+    /// Half-float colour channels (depth, position and ids stay float32).
+    #[arg(long)]
+    pub half: bool,
+    /// EXR compression.
+    #[arg(long, value_enum, default_value_t = Codec::Zip)]
+    pub compression: Codec,
+    /// Write tiles of SIZE×SIZE pixels instead of scan lines.
+    #[arg(long, value_name = "SIZE", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    pub tile: Option<u32>,
+    /// Render only pixels x0..x1, y0..y1 (ends exclusive, from the top left) and write
+    /// them as the data window of the whole image; `snell merge` joins crops.
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = parse_crop)]
+    pub crop: Option<Window>,
+    /// Write the image so far every SECONDS seconds (atomically, to the output path).
+    #[arg(long, value_name = "SECONDS", value_parser = parse_checkpoint)]
+    pub checkpoint: Option<f64>,
+}
+
+/// Alpha's meaning (`--alpha`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum AlphaMode {
+    #[default]
+    Auto,
+    Coverage,
+}
+
+fn parse_aov(s: &str) -> Result<Vec<Aov>, String> {
+    use clap::ValueEnum;
+    if s == "all" {
+        return Ok(Aov::ALL.to_vec());
+    }
+    Aov::from_str(s, false).map(|a| vec![a]).map_err(|_| {
+        format!("unknown pass `{s}`; expected all, Z, P, N, Ng, albedo, objectId, materialId, coverage, reflect or refract")
+    })
+}
+
+fn parse_bin(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && (1.0..=470.0).contains(&v) => Ok(v),
+        _ => Err(format!("expected a bin width from 1 to 470 nm, found `{s}`")),
+    }
+}
+
+fn parse_checkpoint(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.1 => Ok(v),
+        _ => Err(format!("expected a number of seconds, at least 0.1, found `{s}`")),
+    }
+}
+
+fn parse_crop(s: &str) -> Result<Window, String> {
+    let v: Vec<&str> = s.split(',').collect();
+    let n: Vec<u32> = v
+        .iter()
+        .map(|p| p.trim().parse::<u32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("expected four whole numbers x0,y0,x1,y1, found `{s}`"))?;
+    let [x0, y0, x1, y1] = n[..] else {
+        return Err(format!("expected four whole numbers x0,y0,x1,y1, found `{s}`"));
+    };
+    if x0 >= x1 || y0 >= y1 {
+        return Err(format!("the crop {s} is empty: x0 < x1 and y0 < y1 are needed"));
+    }
+    Ok(Window { x0, y0, x1, y1 })
 }
 
 /// Render `args.scene`, or the given built-in scene text.
@@ -77,6 +171,7 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
     }
     .context("cannot load the scene")?;
     let settings = RenderSettings::for_scene(&args.options, &scene)?;
+    let film_options = film_options(&args.exr, &settings, &scene)?;
 
     // Every output must be writable, and none may replace an input or another output
     let mut targets = vec![Target {
@@ -143,8 +238,44 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         pool = pool.num_threads(n as usize);
     }
     let pool = pool.build().context("cannot start worker threads")?;
-    let bar = progress_bar(settings.height as u64, args.quiet);
-    let rendered = pool.install(|| render_until(&scene, &settings, &|| bar.inc(1), &interrupt::requested));
+    let mut info = ImageInfo::new(&scene, &settings);
+    info.alpha_is_coverage = film_options.transparent_background || scene.background.is_zero();
+    info.colour_space = args.colour_space.unwrap_or_default();
+    info.adapt = args.exr.adapt;
+    info.half = args.exr.half;
+    info.codec = args.exr.compression;
+    info.tile = args.exr.tile;
+    info.threads = args.threads.map(|n| n as usize);
+    info.date = date();
+    let rows = {
+        let m = settings.filter.margin();
+        let w = film_options.window.unwrap_or(Window::full(settings.width, settings.height));
+        ((w.y1 + m).min(settings.height) - w.y0.saturating_sub(m)) as u64
+    };
+    let bar = progress_bar(rows, args.quiet);
+    let log = ProgressLog::new(rows, args.quiet);
+    let on_row = || {
+        bar.inc(1);
+        log.row();
+    };
+    let checkpoint_info = info.clone();
+    let checkpoint_write = |film: &Film| {
+        let mut i = checkpoint_info.clone();
+        i.checkpoint = Some(format!("{} of {} rows", log.done(), rows));
+        match ExrWriter.write(film, &i, &output) {
+            Ok(()) if !args.quiet => eprintln!("snell: checkpoint written to {}", output.display()),
+            Ok(()) => {}
+            Err(e) => eprintln!("warning: the checkpoint was not written: {e}"),
+        }
+    };
+    let film_options = FilmOptions {
+        checkpoint: args
+            .exr
+            .checkpoint
+            .map(|s| (std::time::Duration::from_secs_f64(s), &checkpoint_write as &(dyn Fn(&Film) + Sync))),
+        ..film_options
+    };
+    let rendered = pool.install(|| render_film(&scene, &settings, &film_options, &on_row, &interrupt::requested));
     bar.finish_and_clear();
     let Some(rendered) = rendered else {
         return Err(Interrupted {
@@ -157,14 +288,10 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
     };
 
     // Write the image
-    let info = ImageInfo {
-        scene: scene.name.clone(),
-        settings: settings.clone(),
-        background_is_black: scene.background.is_zero(),
-        colour_space: args.colour_space.unwrap_or_default(),
-        scene_weight: rendered.scene_weight,
-        threads: args.threads.map(|n| n as usize),
-    };
+    info.scene_weight = rendered.scene_weight;
+    if std::env::var_os("SOURCE_DATE_EPOCH").is_none() {
+        info.render_seconds = Some(rendered.trace_time.as_secs_f64());
+    }
     let mut written: Vec<PathBuf> = Vec::new();
     let mut write = |path: &Path, writer: &dyn ImageWriter| -> Result<()> {
         writer.write(&rendered.film, &info, path).map_err(|e| match e {
@@ -230,6 +357,111 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The film's window and layers from the flags, checked against the image.
+fn film_options(exr: &ExrArgs, settings: &RenderSettings, scene: &Scene) -> Result<FilmOptions<'static>> {
+    let spd = settings.pixel_sampling == crate::settings::PixelSampling::Corners;
+    let mut aovs: Vec<Aov> = exr.aov.iter().flatten().copied().collect();
+    aovs.sort();
+    aovs.dedup();
+    if spd {
+        for (on, flag) in [
+            (!aovs.is_empty(), "--aov"),
+            (exr.cryptomatte, "--cryptomatte"),
+            (exr.spectral, "--spectral"),
+            (exr.crop.is_some(), "--crop"),
+            (exr.checkpoint.is_some(), "--checkpoint"),
+            (exr.alpha == AlphaMode::Coverage, "--alpha coverage"),
+        ] {
+            if on {
+                bail!("--spd writes the SPD's corner-averaged image only; it takes no {flag}");
+            }
+        }
+    }
+    if let Some(c) = exr.crop
+        && (c.x1 > settings.width || c.y1 > settings.height)
+    {
+        bail!(
+            "--crop {},{},{},{} reaches outside the {}x{} image; x1 and y1 may be at most {} and {}",
+            c.x0,
+            c.y0,
+            c.x1,
+            c.y1,
+            settings.width,
+            settings.height,
+            settings.width,
+            settings.height
+        );
+    }
+    let _ = scene;
+    Ok(FilmOptions {
+        window: exr.crop,
+        layers: Layers {
+            aovs,
+            cryptomatte: exr.cryptomatte,
+            spectral: exr.spectral.then(|| Bins::new(exr.spectral_bin)),
+        },
+        transparent_background: exr.alpha == AlphaMode::Coverage,
+        checkpoint: None,
+    })
+}
+
+/// The render's date for `capDate`: now, or `SOURCE_DATE_EPOCH` when it is set (the
+/// reproducible-builds convention), so that a file's bytes can be reproduced.
+fn date() -> Option<String> {
+    let now = match std::env::var("SOURCE_DATE_EPOCH") {
+        Ok(v) => std::time::UNIX_EPOCH + std::time::Duration::from_secs(v.trim().parse().ok()?),
+        Err(_) => std::time::SystemTime::now(),
+    };
+    // 2026-12-16T10:45:00Z -> 2026:12:16 10:45:00
+    let t = humantime::format_rfc3339_seconds(now).to_string();
+    Some(format!("{} {}", t[..10].replace('-', ":"), &t[11..19]))
+}
+
+/// Progress for a log: without a terminal, a plain line on stderr at most every
+/// [`LOG_EVERY`], with the rows done, the time so far and an estimate of what is left.
+struct ProgressLog {
+    rows: u64,
+    done: std::sync::atomic::AtomicU64,
+    start: Instant,
+    last: std::sync::Mutex<Instant>,
+    on: bool,
+}
+
+const LOG_EVERY: std::time::Duration = std::time::Duration::from_secs(5);
+
+impl ProgressLog {
+    fn new(rows: u64, quiet: bool) -> ProgressLog {
+        ProgressLog {
+            rows,
+            done: 0.into(),
+            start: Instant::now(),
+            last: std::sync::Mutex::new(Instant::now()),
+            on: !quiet && !std::io::stderr().is_terminal(),
+        }
+    }
+    fn done(&self) -> u64 {
+        self.done.load(std::sync::atomic::Ordering::Relaxed)
+    }
+    fn row(&self) {
+        let done = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if !self.on {
+            return;
+        }
+        let Ok(mut last) = self.last.lock() else { return };
+        if last.elapsed() < LOG_EVERY {
+            return;
+        }
+        *last = Instant::now();
+        let secs = self.start.elapsed().as_secs_f64();
+        let left = secs * (self.rows - done.min(self.rows)) as f64 / done.max(1) as f64;
+        eprintln!(
+            "snell: {done} of {} rows ({:.0}%), {secs:.0} s elapsed, about {left:.0} s left",
+            self.rows,
+            100.0 * done as f64 / self.rows.max(1) as f64
+        );
+    }
 }
 
 fn list(paths: &[PathBuf]) -> String {

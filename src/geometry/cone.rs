@@ -145,6 +145,7 @@ impl Cone {
             ng: n,
             ns: n,
             material: self.material,
+            object: 0,
         }
     }
 

@@ -49,6 +49,8 @@ pub struct SurfaceHit {
     pub ns: Vec3A,
     /// Index into the scene's materials.
     pub material: u32,
+    /// Index into the scene's objects (set by the BVH, 0 from a shape alone).
+    pub object: u32,
 }
 
 /// One place where a ray crosses a surface: the distance, and whether the ray goes
@@ -112,6 +114,9 @@ impl Primitive {
 pub struct Geometry {
     pub prims: Vec<Primitive>,
     pub normals: Vec<[Vec3A; 3]>,
+    /// Where each object's primitives start in `prims`, in object order (see
+    /// [`Geometry::begin_object`]); primitives before the first start are object 0.
+    pub object_starts: Vec<usize>,
 }
 
 /// γ(n) = nε / (1 − nε), the bound on the relative error of n floating-point
@@ -240,6 +245,26 @@ impl Geometry {
             ));
         }
         Ok(())
+    }
+
+    /// Start a new object: the primitives added from now on belong to it. Returns its
+    /// index.
+    pub fn begin_object(&mut self) -> u32 {
+        self.object_starts.push(self.prims.len());
+        (self.object_starts.len() - 1) as u32
+    }
+
+    /// The object of every primitive, in `prims` order.
+    pub fn object_of_each(&self) -> Vec<u32> {
+        let mut out = Vec::with_capacity(self.prims.len());
+        let mut object = 0u32;
+        for i in 0..self.prims.len() {
+            while (object as usize + 1) < self.object_starts.len() && self.object_starts[object as usize + 1] <= i {
+                object += 1;
+            }
+            out.push(object);
+        }
+        out
     }
 
     /// Add one triangle; degenerate or non-finite ones are refused.

@@ -147,6 +147,7 @@ impl Sphere {
             ng: n,
             ns: n,
             material: self.material,
+            object: 0,
         }
     }
 

@@ -195,6 +195,7 @@ impl Triangle {
             ng,
             ns,
             material: self.material,
+            object: 0,
         }
     }
 

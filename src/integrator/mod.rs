@@ -82,6 +82,60 @@ struct Local<'h> {
     ns: Vec3A,
 }
 
+/// One shading point's radiance in the parts the film can keep apart.
+#[derive(Clone, Copy, Debug)]
+struct Terms {
+    /// Emission, ambient and direct light.
+    local: SampledSpectrum,
+    /// K_S I_R.
+    reflect: SampledSpectrum,
+    /// K_T I_T.
+    refract: SampledSpectrum,
+}
+
+impl Terms {
+    /// The radiance: local + K_S I_R + K_T I_T, added in the order the recursion
+    /// always has, so the beauty keeps its bits.
+    #[inline]
+    fn total(&self) -> SampledSpectrum {
+        let mut l = self.local;
+        if !self.reflect.is_zero() {
+            l += self.reflect;
+        }
+        if !self.refract.is_zero() {
+            l += self.refract;
+        }
+        l
+    }
+}
+
+/// What one camera ray brings the film (pbrt-v4's `AddSample` inputs).
+#[derive(Clone, Copy, Debug)]
+pub struct CameraSample {
+    /// Spectral radiance over the packet's lanes.
+    pub l: SampledSpectrum,
+    /// The first surface hit; None when the ray saw the background.
+    pub first: Option<VisibleSurface>,
+}
+
+/// The first surface a camera ray hit, for the data passes.
+#[derive(Clone, Copy, Debug)]
+pub struct VisibleSurface {
+    /// Distance from the camera along the (unit) ray.
+    pub t: f32,
+    pub p: Vec3A,
+    /// Outward geometric and shading normals, as the shape defines them.
+    pub ng: Vec3A,
+    pub ns: Vec3A,
+    /// 1 when the ray met the outside of the surface, −1 the inside.
+    pub facing: f32,
+    pub object: u32,
+    pub material: u32,
+    /// K_S I_R and K_T I_T at this hit.
+    pub reflect: SampledSpectrum,
+    pub refract: SampledSpectrum,
+}
+
 impl<'a> Integrator<'a> {
     pub fn new(scene: &'a Scene, settings: &RenderSettings) -> Integrator<'a> {
         let emitters = match settings.sampling {
@@ -134,15 +188,40 @@ impl<'a> Integrator<'a> {
 
     /// Radiance along a camera ray, and whether it hit a surface.
     pub fn camera_ray(&self, ray: &Ray, wl: &Wavelengths, counts: &mut RayCounts) -> (SampledSpectrum, bool) {
+        let s = self.camera_sample(ray, wl, counts);
+        (s.l, s.first.is_some())
+    }
+
+    /// Everything the film may keep of one camera ray: its radiance, and the first
+    /// surface it hit with the reflected and refracted terms there (DESIGN.md §1).
+    pub fn camera_sample(&self, ray: &Ray, wl: &Wavelengths, counts: &mut RayCounts) -> CameraSample {
         counts.camera += 1;
         let beta = SampledSpectrum::from_fn(|i| if i < wl.n { 1.0 } else { 0.0 });
         match self.scene.accel.closest_hit_counted(ray, f32::INFINITY, counts) {
-            None => (self.background.get(wl), false),
+            None => CameraSample {
+                l: self.background.get(wl),
+                first: None,
+            },
             Some(hit) => {
                 counts.camera_hits += 1;
                 // In air every surface is a real interface (never a nested one).
                 let side = self.interface(&hit, ray.d.dot(hit.ng) < 0.0, Media::AIR, wl);
-                (self.shade(ray, &hit, side, 1, &beta, wl, Media::AIR, counts), true)
+                let terms = self.shade_terms(ray, &hit, side, 1, &beta, wl, Media::AIR, counts);
+                let facing = if ray.d.dot(hit.ng) < 0.0 { 1.0 } else { -1.0 };
+                CameraSample {
+                    l: terms.total(),
+                    first: Some(VisibleSurface {
+                        t: hit.t,
+                        p: hit.p,
+                        ng: hit.ng,
+                        ns: hit.ns,
+                        facing,
+                        object: hit.object,
+                        material: hit.material,
+                        reflect: terms.reflect,
+                        refract: terms.refract,
+                    }),
+                }
             }
         }
     }
@@ -211,6 +290,7 @@ impl<'a> Integrator<'a> {
     }
 
     #[allow(clippy::too_many_arguments)]
+    #[inline]
     fn shade(
         &self,
         ray: &Ray,
@@ -222,6 +302,23 @@ impl<'a> Integrator<'a> {
         media: Media,
         counts: &mut RayCounts,
     ) -> SampledSpectrum {
+        self.shade_terms(ray, hit, side, depth, beta, wl, media, counts).total()
+    }
+
+    /// The shading equation at one hit, in its three parts: the local terms
+    /// (emission, ambient, direct light), K_S I_R and K_T I_T.
+    #[allow(clippy::too_many_arguments)]
+    fn shade_terms(
+        &self,
+        ray: &Ray,
+        hit: &SurfaceHit,
+        side: Side,
+        depth: u32,
+        beta: &SampledSpectrum,
+        wl: &Wavelengths,
+        media: Media,
+        counts: &mut RayCounts,
+    ) -> Terms {
         let m = &self.scene.materials[hit.material as usize];
         let mt = &self.materials[hit.material as usize];
         // Orient the normals toward the incoming ray. A two-sided surface is seen from
@@ -256,8 +353,13 @@ impl<'a> Integrator<'a> {
                 l += self.direct(&at, m, mt, intensity, &inc, beta, wl, counts);
             }
         }
+        let mut terms = Terms {
+            local: l,
+            reflect: SampledSpectrum::ZERO,
+            refract: SampledSpectrum::ZERO,
+        };
         if depth >= self.max_depth {
-            return l;
+            return terms;
         }
 
         // Weights of the reflected and refracted rays
@@ -275,15 +377,15 @@ impl<'a> Integrator<'a> {
                 }
                 counts.reflection += 1;
                 let child = Ray::new(spawn_origin(hit.p, hit.p_error, ng, dir), dir);
-                l += k_r * self.trace(&child, depth + 1, &beta_r, wl, media, counts);
+                terms.reflect = k_r * self.trace(&child, depth + 1, &beta_r, wl, media, counts);
             }
         }
 
         // Refracted ray(s), K_T I_T
         if let Some(interface) = interface.as_ref().filter(|_| !k_t.is_zero()) {
-            l += self.refracted(&at, interface, &k_t, depth, beta, wl, counts);
+            terms.refract = self.refracted(&at, interface, &k_t, depth, beta, wl, counts);
         }
-        l
+        terms
     }
 
     /// `(K_D <N,L> + K_S <V,R>^n) I_L S_L` for one light (classic), or its

@@ -25,7 +25,7 @@ impl ImageWriter for FilmJsonWriter {
         let rgba = film
             .rgb(info.colour_space)
             .iter()
-            .zip(film.alpha(info.background_is_black))
+            .zip(film.alpha(info.alpha_is_coverage))
             .map(|([r, g, b], a)| [*r, *g, *b, a])
             .collect();
         let doc = FilmJson {

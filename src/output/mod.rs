@@ -2,11 +2,12 @@
 //! through [`write_atomically`], so a failed or interrupted write never leaves a
 //! partial file, and [`check_outputs`] refuses a bad path before any work.
 
+pub mod cryptomatte;
 mod exr;
 mod json;
 mod png;
 
-pub use self::exr::{ExrWriter, read_exr_rgba};
+pub use self::exr::{Codec, ExrWriter, read_exr_rgba};
 pub use self::json::FilmJsonWriter;
 pub use self::png::PngWriter;
 
@@ -21,13 +22,71 @@ pub struct ImageInfo {
     pub scene: String,
     pub settings: RenderSettings,
     /// When true, alpha records coverage; otherwise every pixel is opaque.
-    pub background_is_black: bool,
+    pub alpha_is_coverage: bool,
     /// The RGB space of the pixels.
     pub colour_space: crate::colour::ColourSpace,
+    /// How the white is carried from D65 to the space's white.
+    pub adapt: crate::colour::Adaptation,
+    /// Half floats for colour channels (ids, depth and position stay float32).
+    pub half: bool,
+    pub codec: Codec,
+    /// Tiles of this size instead of scan lines.
+    pub tile: Option<u32>,
+    /// Object and material names, by index (Cryptomatte).
+    pub objects: Vec<String>,
+    pub materials: Vec<String>,
+    pub camera: CameraInfo,
+    /// Trace time, when it is recorded.
+    pub render_seconds: Option<f64>,
+    /// The render's date as EXR `capDate` (`YYYY:MM:DD HH:MM:SS`, UTC).
+    pub date: Option<String>,
+    /// For a checkpoint: how far the render had got.
+    pub checkpoint: Option<String>,
     /// Scene wavelength sampling: the weight of the scene's emitters in the density.
     pub scene_weight: Option<f64>,
     /// The worker threads asked for (`--threads`); None for all cores.
     pub threads: Option<usize>,
+}
+
+/// The camera as the EXR standard attributes record it.
+#[derive(Clone, Debug)]
+pub struct CameraInfo {
+    /// Vertical field of view.
+    pub fov_degrees: f32,
+    /// Imath layout (row vectors, translation in the last row); the camera looks
+    /// down −z.
+    pub world_to_camera: [f32; 16],
+    pub world_to_ndc: [f32; 16],
+}
+
+impl ImageInfo {
+    /// What snell records for a render of `scene` with `settings`, with the output
+    /// choices at their defaults.
+    pub fn new(scene: &crate::scene::Scene, settings: &RenderSettings) -> ImageInfo {
+        let camera = scene.camera.with_resolution(settings.width, settings.height);
+        ImageInfo {
+            scene: scene.name.clone(),
+            settings: settings.clone(),
+            alpha_is_coverage: scene.background.is_zero(),
+            colour_space: Default::default(),
+            adapt: Default::default(),
+            half: false,
+            codec: Codec::default(),
+            tile: None,
+            objects: scene.objects.clone(),
+            materials: scene.materials.iter().map(|m| m.name.clone()).collect(),
+            camera: CameraInfo {
+                fov_degrees: camera.fov_degrees(),
+                world_to_camera: camera.world_to_camera().to_cols_array(),
+                world_to_ndc: camera.world_to_ndc().to_cols_array(),
+            },
+            scene_weight: None,
+            threads: None,
+            render_seconds: None,
+            date: None,
+            checkpoint: None,
+        }
+    }
 }
 
 /// A file format the film can be written in.

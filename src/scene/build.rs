@@ -70,9 +70,10 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
     let mut materials = Vec::new();
     for (name, def) in &file.materials {
         names.insert(name.clone(), materials.len() as u32);
-        materials.push(
-            material(&ctx, def.get_ref()).map_err(|m| ctx.invalid(def.span(), format!("material `{name}`: {m}")))?,
-        );
+        let mut m =
+            material(&ctx, def.get_ref()).map_err(|m| ctx.invalid(def.span(), format!("material `{name}`: {m}")))?;
+        m.name = name.clone();
+        materials.push(m);
     }
 
     // Lights
@@ -83,7 +84,10 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
 
     // Shapes, lowered into primitives
     let mut geometry = Geometry::default();
-    for def in &file.shapes {
+    let mut objects = Vec::new();
+    for (i, def) in file.shapes.iter().enumerate() {
+        geometry.begin_object();
+        objects.push(def.get_ref().name.clone().unwrap_or_else(|| def.get_ref().kind.default_name(i)));
         let first = geometry.prims.len();
         shape(&ctx, def, &names, &mut geometry)?;
         geometry
@@ -128,6 +132,7 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
             background,
             ambient,
             geometry,
+            objects,
             render: file.render,
             inputs: ctx.inputs.take(),
             warnings: Vec::new(),
@@ -244,6 +249,7 @@ fn material(ctx: &Ctx, def: &MaterialDef) -> Result<Material, String> {
         None => Ok(Spectrum::ZERO),
     };
     Ok(Material {
+        name: String::new(),
         emission: match &def.emission {
             Some(d) => spectrum(ctx, d, SpectrumKind::Illuminant).map_err(|m| format!("emission: {m}"))?,
             None => Spectrum::ZERO,

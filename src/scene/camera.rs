@@ -53,6 +53,34 @@ impl Camera {
         }
     }
 
+    /// The vertical field of view.
+    pub fn fov_degrees(&self) -> f32 {
+        (2.0 * self.tan_half.atan()).to_degrees()
+    }
+
+    /// World to camera space, the camera looking down −z with y up (OpenEXR's
+    /// `worldToCamera`, in glam's column-vector form).
+    pub fn world_to_camera(&self) -> glam::Mat4 {
+        let (r, u, b) = (self.right, self.up, -self.forward);
+        let m = glam::Mat4::from_cols(r.extend(0.0), u.extend(0.0), b.extend(0.0), self.position.extend(1.0));
+        m.inverse()
+    }
+
+    /// World to normalised device coordinates: x and y from −1 to 1 across the image
+    /// (y up), z from an OpenGL projection with near plane 1e-3 and far plane 1e6.
+    pub fn world_to_ndc(&self) -> glam::Mat4 {
+        let aspect = self.width as f32 / self.height as f32;
+        let f = 1.0 / self.tan_half;
+        let (near, far) = (1e-3f32, 1e6f32);
+        let projection = glam::Mat4::from_cols(
+            glam::Vec4::new(f / aspect, 0.0, 0.0, 0.0),
+            glam::Vec4::new(0.0, f, 0.0, 0.0),
+            glam::Vec4::new(0.0, 0.0, (far + near) / (near - far), -1.0),
+            glam::Vec4::new(0.0, 0.0, 2.0 * far * near / (near - far), 0.0),
+        );
+        projection * self.world_to_camera()
+    }
+
     /// The angle, in radians, one pixel subtends at the centre of the image.
     pub fn pixel_angle(&self) -> f32 {
         2.0 * (self.tan_half / self.height as f32).atan()

@@ -190,6 +190,19 @@ pub enum ShapeKind {
     Mesh,
 }
 
+impl ShapeKind {
+    /// The name of the `index`th shape when the file gives none: `sphere3`.
+    pub fn default_name(self, index: usize) -> String {
+        let kind = match self {
+            ShapeKind::Sphere => "sphere",
+            ShapeKind::Triangle => "triangle",
+            ShapeKind::Quad => "quad",
+            ShapeKind::Mesh => "mesh",
+        };
+        format!("{kind}{index}")
+    }
+}
+
 /// One `[[shapes]]` entry. Which keys are required depends on `type`; `scene::build`
 /// checks that and reports the entry's position.
 #[derive(Debug, Deserialize)]
@@ -197,6 +210,9 @@ pub enum ShapeKind {
 pub struct ShapeDef {
     #[serde(rename = "type")]
     pub kind: ShapeKind,
+    /// The object's name, for Cryptomatte and the objectId pass [default: the type
+    /// and the shape's index in the file, `sphere3`].
+    pub name: Option<String>,
     pub material: Spanned<String>,
     pub center: Option<Vec3Def>,
     pub radius: Option<Positive>,

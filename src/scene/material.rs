@@ -22,6 +22,9 @@ use crate::spectrum::Spectrum;
 
 #[derive(Clone, Debug)]
 pub struct Material {
+    /// The material's name: its key in a TOML scene, `surface<N>` for the Nth NFF
+    /// `f` line (Cryptomatte's material names).
+    pub name: String,
     pub emission: Spectrum,
     pub ambient: Spectrum,
     pub diffuse: Spectrum,

@@ -37,6 +37,9 @@ pub struct Scene {
     /// Σ_L I_L^A: every light's ambient spectrum, summed.
     pub ambient: Spectrum,
     pub accel: Accel,
+    /// The name of each object (a TOML shape, an NFF entity), by index: what
+    /// Cryptomatte and the objectId pass identify.
+    pub objects: Vec<String>,
     /// Render options the file asks for; command-line flags override them.
     pub render: RenderOptions,
     /// How long reading the file and building the BVH took.
@@ -97,6 +100,8 @@ pub(crate) struct SceneParts {
     /// Σ_L I_L^A, as the format defines it.
     pub ambient: Spectrum,
     pub geometry: crate::geometry::Geometry,
+    /// One name per object that `geometry` began ([`crate::geometry::Geometry::begin_object`]).
+    pub objects: Vec<String>,
     pub render: RenderOptions,
     /// The files read besides the scene file itself (meshes, tables).
     pub inputs: Vec<std::path::PathBuf>,
@@ -114,6 +119,7 @@ impl Scene {
             background,
             ambient,
             geometry,
+            objects,
             render,
             inputs,
             mut warnings,
@@ -137,6 +143,7 @@ impl Scene {
             background,
             ambient,
             accel,
+            objects,
             render,
             inputs,
             times: LoadTimes {

@@ -137,6 +137,10 @@ pub struct Wavelengths {
     /// Per lane, the weights that turn a radiance sample into X, Y, Z: the estimator
     /// of `∫ L(λ) cmf(λ) dλ / ∫ ȳ dλ`. Zero on unused lanes.
     pub xyz_weight: [[f32; 3]; MAX_WAVELENGTHS],
+    /// Per lane, the weight that makes `Σ lane_weight L(λ)` over the lanes in a band
+    /// an estimate of `∫ L dλ` over that band (in nm): the lane's stratum width, or
+    /// `1 / (n p(λ))` under importance sampling. For the spectral EXR layers.
+    pub lane_weight: [f32; MAX_WAVELENGTHS],
     /// Per lane, the cell of the 1 nm grid the wavelength falls in and the fraction
     /// across it: every dense spectrum shares the grid, so sampling one is two loads
     /// and a lerp per lane.
@@ -160,6 +164,7 @@ impl Wavelengths {
             lambda: [550.0; MAX_WAVELENGTHS],
             n: lambdas.len(),
             xyz_weight: [[0.0; 3]; MAX_WAVELENGTHS],
+            lane_weight: [0.0; MAX_WAVELENGTHS],
             cell: [0; MAX_WAVELENGTHS],
             frac: [0.0; MAX_WAVELENGTHS],
             sampler: NO_SAMPLER,
@@ -303,7 +308,9 @@ fn shifted_lattice(n: usize, q: usize) -> Wavelengths {
     let lambdas: Vec<f32> = (0..n)
         .map(|i| (LAMBDA_MIN as f64 + (i as f64 + jitter) * width) as f32)
         .collect();
-    Wavelengths::new(&lambdas, |_, l| cmf_at(l).map(|c| (c * norm) as f32))
+    let mut w = Wavelengths::new(&lambdas, |_, l| cmf_at(l).map(|c| (c * norm) as f32));
+    w.lane_weight[..n].fill(width as f32);
+    w
 }
 
 /// Scene sampling's packets and the mixture weight α they use: the candidate whose
@@ -346,7 +353,11 @@ fn importance_lattice(n: usize, q: usize, density: &WavelengthDensity) -> Wavele
         pdfs[i] = p;
     }
     let norm = 1.0 / (n as f64 * cie_y_integral());
-    Wavelengths::new(&lambdas[..n], |i, l| cmf_at(l).map(|c| (c * norm / pdfs[i]) as f32))
+    let mut w = Wavelengths::new(&lambdas[..n], |i, l| cmf_at(l).map(|c| (c * norm / pdfs[i]) as f32));
+    for i in 0..n {
+        w.lane_weight[i] = (1.0 / (n as f64 * pdfs[i])) as f32;
+    }
+    w
 }
 
 /// Bin centres, each weighted by the CMFs integrated over its bin (linear between the
@@ -369,5 +380,7 @@ fn quadrature(n: usize) -> Wavelengths {
     let lambdas: Vec<f32> = (0..n)
         .map(|i| (LAMBDA_MIN as f64 + (i as f64 + 0.5) * width) as f32)
         .collect();
-    Wavelengths::new(&lambdas, |i, _| bins[i].map(|v| (v / y_total) as f32))
+    let mut w = Wavelengths::new(&lambdas, |i, _| bins[i].map(|v| (v / y_total) as f32));
+    w.lane_weight[..n].fill(width as f32);
+    w
 }

@@ -31,7 +31,15 @@ pub(super) fn lower(nff: Nff, path: &Path) -> Result<Scene, SceneError> {
     } else {
         rgb_illuminant([1.0; 3]).scaled(level)
     };
-    let materials = nff.surfaces.iter().map(material).collect();
+    let materials = nff
+        .surfaces
+        .iter()
+        .enumerate()
+        .map(|(i, s)| Material {
+            name: format!("surface{i}"),
+            ..material(s)
+        })
+        .collect();
     let background = if nff.background == [0.0; 3] {
         Spectrum::ZERO
     } else {
@@ -40,7 +48,10 @@ pub(super) fn lower(nff: Nff, path: &Path) -> Result<Scene, SceneError> {
 
     let mut geometry = Geometry::default();
     let mut skipped = nff.skipped;
-    for object in &nff.objects {
+    let mut objects = Vec::new();
+    for (i, object) in nff.objects.iter().enumerate() {
+        geometry.begin_object();
+        objects.push(format!("{}{i}", object.kind()));
         match object {
             Object::Sphere {
                 center,
@@ -102,6 +113,7 @@ pub(super) fn lower(nff: Nff, path: &Path) -> Result<Scene, SceneError> {
             background,
             ambient,
             geometry,
+            objects,
             render: Default::default(),
             inputs: Vec::new(),
             warnings,
@@ -118,6 +130,7 @@ fn material(s: &Surface) -> Material {
         rgb_reflectance(s.rgb).scaled(s.kd)
     };
     Material {
+        name: String::new(),
         emission: Spectrum::ZERO,
         ambient: diffuse.clone(),
         diffuse,

@@ -77,6 +77,17 @@ pub enum Object {
     },
 }
 
+impl Object {
+    /// What the entity is, for its default object name (`sphere12`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Object::Sphere { .. } => "sphere",
+            Object::Cone { .. } => "cone",
+            Object::Polygon { .. } => "polygon",
+        }
+    }
+}
+
 /// An NFF file as read, entity by entity.
 #[derive(Clone, Debug)]
 pub struct Nff {
