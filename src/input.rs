@@ -9,6 +9,8 @@ use std::path::{Path, PathBuf};
 pub const MAX_SCENE_BYTES: u64 = 1 << 30;
 /// The largest OBJ mesh.
 pub const MAX_MESH_BYTES: u64 = 2 << 30;
+/// The largest EXR crop `snell merge` reads.
+pub const MAX_EXR_BYTES: u64 = 8 << 30;
 /// The largest spectrum CSV.
 pub const MAX_TABLE_BYTES: u64 = 64 << 20;
 

@@ -4,11 +4,13 @@
 mod colour;
 mod convert;
 mod generate;
+mod merge;
 mod render;
 
 pub use colour::ColourArgs;
 pub use convert::PovArgs;
 pub use generate::GenerateArgs;
+pub use merge::MergeArgs;
 pub use render::RenderArgs;
 
 use crate::scene::DEFAULT_SCENE;
@@ -35,6 +37,8 @@ pub enum Command {
     Colour(ColourArgs),
     /// Write an NFF scene in POV-Ray's scene language (for tests/bench/povray.py).
     Pov(PovArgs),
+    /// Join the crops of one render (`render --crop`) into the whole EXR, losslessly.
+    Merge(MergeArgs),
     /// Write a procedural NFF scene (a sphereflake or a Sierpinski tetrahedron).
     Generate(GenerateArgs),
 }
@@ -75,6 +79,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Colour(args)) => colour::run(&args),
         Some(Command::Pov(args)) => convert::run(&args),
         Some(Command::Generate(args)) => generate::run(&args),
+        Some(Command::Merge(args)) => merge::run(&args),
         None => {
             let args = RenderArgs {
                 scene: PathBuf::from("<built-in room scene>"),

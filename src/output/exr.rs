@@ -57,13 +57,26 @@ impl ImageWriter for ExrWriter {
             path: out.to_owned(),
             message,
         };
+        let _ = encode;
         let image = exr_image(film, info)?;
-        let mut bytes = std::io::Cursor::new(Vec::new());
-        compress(&image, info.threads, &mut bytes).map_err(|e| encode(e.to_string()))?;
-        let mut bytes = bytes.into_inner();
-        sort_header_attributes(&mut bytes).map_err(|m| encode(m.into()))?;
-        write_atomically(out, &bytes)
+        encode_and_write(&image, info.threads, out)
     }
+}
+
+/// Encode an image (on `threads` threads), sort its header and write it atomically.
+pub(super) fn encode_and_write<'img, L>(image: &'img Image<L>, threads: Option<usize>, out: &Path) -> Result<(), OutputError>
+where
+    L: exr::image::write::layers::WritableLayers<'img>,
+{
+    let encode = |message: String| OutputError::Encode {
+        path: out.to_owned(),
+        message,
+    };
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    compress(image, threads, &mut bytes).map_err(|e| encode(e.to_string()))?;
+    let mut bytes = bytes.into_inner();
+    sort_header_attributes(&mut bytes).map_err(|m| encode(m.into()))?;
+    write_atomically(out, &bytes)
 }
 
 /// Every channel of the file: the beauty, the passes, Cryptomatte and spectra.

@@ -5,6 +5,7 @@
 pub mod cryptomatte;
 mod exr;
 mod json;
+pub mod merge;
 mod png;
 
 pub use self::exr::{Codec, ExrWriter, read_exr_rgba};
