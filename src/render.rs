@@ -190,6 +190,28 @@ pub fn render_film(
     on_row: &(dyn Fn() + Sync),
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Option<Rendered> {
+    render_film_banded(scene, settings, options, on_row, stop, band_rows())
+}
+
+/// [`render_film`] with bands of `band` rows (checkpoints come between bands; the
+/// image does not depend on the band size).
+pub fn render_film_in_bands(
+    scene: &Scene,
+    settings: &RenderSettings,
+    options: &FilmOptions,
+    band: usize,
+) -> Option<Rendered> {
+    render_film_banded(scene, settings, options, &|| {}, &|| false, band.max(1))
+}
+
+fn render_film_banded(
+    scene: &Scene,
+    settings: &RenderSettings,
+    options: &FilmOptions,
+    on_row: &(dyn Fn() + Sync),
+    stop: &(dyn Fn() -> bool + Sync),
+    band: usize,
+) -> Option<Rendered> {
     if settings.pixel_sampling == PixelSampling::Corners {
         return render_corners(scene, settings, on_row, stop);
     }
@@ -211,7 +233,7 @@ pub fn render_film(
     let mut film = spec.accum();
     let mut total = Tally::default();
     let mut last_checkpoint = Instant::now();
-    for band in rows.chunks(band_rows()) {
+    for band in rows.chunks(band) {
         let done: Vec<(Accum, Tally)> = band
             .par_iter()
             .map(|&y| {
