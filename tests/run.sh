@@ -2,8 +2,9 @@
 # snell's one test command (README.md, .ci/run): the cargo tests, then the reference
 # tests that check colour against colour-science and files against OpenEXR.
 # It sets up what the reference tests need by itself, once: a Python venv in
-# target/reference-venv from tests/reference/requirements.txt, and Debian's
-# exrheader (package openexr) when it is missing and this shell may install it.
+# target/reference-venv from tests/reference/requirements.txt, and
+# Debian's exrheader, oiiotool and blender when they are missing and this shell may
+# install them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -23,12 +24,18 @@ if [ ! -x "$venv/bin/python" ] || ! cmp -s "$req" "$venv/requirements.txt"; then
     || fail "pip could not install $req; check that PyPI is reachable"
   cp "$req" "$venv/requirements.txt"
 fi
-if ! command -v exrheader >/dev/null; then
+# Debian tools the reference tests read our files with: exrheader (openexr),
+# oiiotool (openimageio-tools) and Blender, headless.
+missing=()
+command -v exrheader >/dev/null || missing+=(openexr)
+command -v oiiotool >/dev/null || missing+=(openimageio-tools)
+command -v blender >/dev/null || missing+=(blender)
+if [ ${#missing[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-    apt-get update -qq >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq openexr >/dev/null \
-      || fail "apt-get could not install openexr (for exrheader)"
+    apt-get update -qq >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null \
+      || fail "apt-get could not install ${missing[*]}"
   else
-    fail "exrheader is missing; install Debian's openexr package (apt-get install openexr)"
+    fail "${missing[*]} missing; install them (apt-get install ${missing[*]})"
   fi
 fi
 cargo build --release --locked --quiet

@@ -525,9 +525,11 @@ impl Pass {
             Pass::N => ("N", &["X", "Y", "Z"]),
             Pass::Ng => ("Ng", &["X", "Y", "Z"]),
             Pass::AlbedoXyz => ("albedo", &["R", "G", "B"]),
-            Pass::ObjectId => ("", &["objectId"]),
-            Pass::MaterialId => ("", &["materialId"]),
-            Pass::Coverage => ("", &["coverage"]),
+            // One-channel layers, as Blender writes its own (`IndexOB.X`), so that
+            // Blender shows them as passes too.
+            Pass::ObjectId => ("objectId", &["X"]),
+            Pass::MaterialId => ("materialId", &["X"]),
+            Pass::Coverage => ("coverage", &["X"]),
             Pass::ReflectXyz => ("reflect", &["R", "G", "B"]),
             Pass::RefractXyz => ("refract", &["R", "G", "B"]),
         }

@@ -23,7 +23,7 @@ struct FilmJson<'a> {
 impl ImageWriter for FilmJsonWriter {
     fn write(&self, film: &Film, info: &ImageInfo, out: &Path) -> Result<(), OutputError> {
         let rgba = film
-            .rgb(info.colour_space)
+            .rgb_adapted(info.colour_space, info.adapt)
             .iter()
             .zip(film.alpha(info.alpha_is_coverage))
             .map(|([r, g, b], a)| [*r, *g, *b, a])

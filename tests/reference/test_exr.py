@@ -63,7 +63,10 @@ def test_each_space_is_colour_science_conversion_of_the_xyz_image(renders, space
     _, rgb_pixels, _ = read_exr(renders[space][0])
     xyz = xyz_pixels[..., :3].astype(np.float64)
     cs = colour.RGB_COLOURSPACES[COLOURSPACES[space]]
-    expected = colour.XYZ_to_RGB(xyz, cs, chromatic_adaptation_transform=None)
+    # snell's XYZ is relative to D65; the default --adapt bradford carries that white
+    # to the space's own (ACES's D60-like white), as colour-science does here.
+    d65 = colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]["D65"]
+    expected = colour.XYZ_to_RGB(xyz, cs, illuminant=d65, chromatic_adaptation_transform="Bradford")
     scale = np.abs(expected).max()
     assert np.abs(rgb_pixels[..., :3] - expected).max() <= 1e-5 * scale
     # The check can fail: a transposed matrix is caught.

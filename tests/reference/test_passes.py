@@ -1,0 +1,174 @@
+"""The EXR's layers against independent readers: colour tags per space, the white
+adaptation against colour-science, the Fichet 2021 spectral layout through
+colour-science's reader, and the passes as OpenImageIO's oiiotool and Blender see
+them."""
+
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import OpenEXR
+import pytest
+
+from conftest import CMFS, COLOURSPACES, DATA, colour, exrheader, read_exr, render, report
+
+ROOM = (DATA / "scenes" / "room.toml").read_text()
+PRISM = (DATA / "scenes" / "prism.toml").read_text()
+W, H = 48, 36
+D65 = colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]["D65"]
+
+# The Color Interop Forum identifiers that OpenEXR 3.4's colorInteropID takes.
+INTEROP = {
+    "srgb": "lin_rec709_scene",
+    "rec2020": "lin_rec2020_scene",
+    "acescg": "lin_ap1_scene",
+    "aces2065-1": "lin_ap0_scene",
+    "xyz": "lin_ciexyzd65_scene",
+}
+PASSES = ["Z", "P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "Ng.X", "Ng.Y", "Ng.Z", "albedo.R", "albedo.G",
+          "albedo.B", "objectId.X", "materialId.X", "coverage.X", "reflect.R", "reflect.G", "reflect.B",
+          "refract.R", "refract.G", "refract.B"]
+
+
+def header_text(h, key):
+    v = h[key]
+    return v.decode() if isinstance(v, bytes) else v
+
+
+@pytest.mark.parametrize("space", list(INTEROP))
+def test_colour_interop_id_and_chromaticities(tmp_path, space):
+    exr, _ = render(tmp_path, ROOM, "--width", 16, "--height", 12, "--colour-space", space, name=space)
+    header, _, _ = read_exr(exr)
+    assert header_text(header, "colorInteropID") == INTEROP[space]
+    c = np.array(header["chromaticities"], dtype=np.float64).reshape(4, 2)
+    if space == "xyz":
+        want = np.array([[1, 0], [0, 1], [0, 0], [1 / 3, 1 / 3]])
+    else:
+        cs = colour.RGB_COLOURSPACES[COLOURSPACES[space]]
+        want = np.vstack([cs.primaries, cs.whitepoint])
+    assert np.abs(c - want).max() < 1e-6, (c, want)
+
+
+def fitted_matrix(xyz_exr, rgb_exr):
+    """The 3x3 map from one render's XYZ pixels to another's RGB, by least squares:
+    what snell did, read off its output alone."""
+    _, xyz, _ = read_exr(xyz_exr)
+    _, rgb, _ = read_exr(rgb_exr)
+    a = xyz[..., :3].reshape(-1, 3).astype(np.float64)
+    b = rgb[..., :3].reshape(-1, 3).astype(np.float64)
+    m, *_ = np.linalg.lstsq(a, b, rcond=None)
+    return m.T
+
+
+@pytest.mark.parametrize("adapt", ["bradford", "cat02", "none"])
+def test_white_adaptation_keeps_neutrals_neutral_in_acescg(tmp_path, adapt):
+    flags = ("--width", W, "--height", H, "--spp", 2)
+    xyz_exr, _ = render(tmp_path, ROOM, *flags, "--colour-space", "xyz", name="xyz")
+    rgb_exr, _ = render(tmp_path, ROOM, *flags, "--colour-space", "acescg", "--adapt", adapt, name=adapt)
+    m = fitted_matrix(xyz_exr, rgb_exr)
+    cs = colour.RGB_COLOURSPACES["ACEScg"]
+    transform = {"bradford": "Bradford", "cat02": "CAT02", "none": None}[adapt]
+    want = colour.XYZ_to_RGB(np.eye(3), cs, illuminant=D65, chromatic_adaptation_transform=transform).T
+    assert np.abs(m - want).max() < 2e-5, (m, want)
+    white = colour.xy_to_XYZ(D65)  # Y = 1
+    grey = m @ white
+    spread = (grey.max() - grey.min()) / grey.mean()
+    header, _, _ = read_exr(rgb_exr)
+    assert header_text(header, "snell:adaptation") == adapt
+    if adapt == "none":
+        assert spread > 1e-2, grey  # the check can fail: unadapted D65 is bluish in ACEScg
+        report(f"ACEScg without adaptation: D65 white -> {np.round(grey, 4).tolist()}")
+    else:
+        assert spread < 1e-4, grey
+        report(f"ACEScg with {adapt}: D65 white -> {np.round(grey, 6).tolist()} (spread {spread:.1e})")
+
+
+def test_fichet_spectral_layers_read_by_colour_science_and_integrate_to_the_colour(tmp_path):
+    from colour.io import read_spectral_image_Fichet2021
+
+    bin_nm = 5
+    exr, film = render(tmp_path, PRISM, "--width", W, "--height", H, "--spp", 4, "--spectral",
+                       "--spectral-bin", bin_nm, name="spectral")
+    components, spec = read_spectral_image_Fichet2021(str(exr), additional_data=True)
+    assert spec.is_emissive and not spec.is_polarised
+    wavelengths, values = components["S0"]
+    assert np.allclose(wavelengths, np.arange(360 + bin_nm / 2, 830, bin_nm))
+    assert values.shape == (H, W, len(wavelengths))
+    # XYZ of the binned spectra: each bin's mean radiance times the CMFs integrated
+    # over the bin (colour-science's 1 nm table), over ∫ȳ — snell's normalisation.
+    cmfs = CMFS.copy().align(colour.SpectralShape(360, 830, 1))
+    grid = cmfs.wavelengths
+    table = cmfs.values
+    # 1 nm samples on 360..830 integrated by the trapezoid rule, per bin
+    per_bin = np.zeros((len(wavelengths), 3))
+    for k, centre in enumerate(wavelengths):
+        lo, hi = centre - bin_nm / 2, centre + bin_nm / 2
+        x = np.linspace(lo, hi, 101)
+        per_bin[k] = [np.trapezoid(np.interp(x, grid, table[:, c]), x) for c in range(3)]
+    y_integral = np.trapezoid(table[:, 1], grid)
+    xyz = values.astype(np.float64) @ per_bin / y_integral
+    want = np.array(film["xyz"]).reshape(H, W, 3)
+    # Per pixel the two differ by the CMFs' variation within a bin at the pixel's few
+    # sampled wavelengths; over the image that averages out.
+    peak = want[..., 1].max()
+    per_pixel = np.abs(xyz - want).max() / peak
+    mean = np.abs(xyz.mean(axis=(0, 1)) - want.mean(axis=(0, 1))).max() / want[..., 1].mean()
+    report(f"Fichet spectra ({bin_nm} nm bins) integrate to the film's XYZ: image mean within {mean:.1e}, "
+           f"every pixel within {per_pixel:.1e} of the peak Y")
+    assert mean < 2e-3 and per_pixel < 5e-2
+    # The RGB channels stay the colour.
+    _, pixels, _ = read_exr(exr)
+    assert np.array_equal(pixels, np.array(film["rgba"], dtype=np.float32).reshape(H, W, 4))
+
+
+def all_layers(tmp_path):
+    return render(tmp_path, PRISM, "--width", W, "--height", H, "--spp", 4, "--aov", "all", "--cryptomatte",
+                  "--spectral", name="layers")
+
+
+def test_oiiotool_lists_every_pass(tmp_path):
+    tool = shutil.which("oiiotool")
+    assert tool, "oiiotool (Debian package openimageio-tools) is missing; tests/run.sh installs it"
+    exr, _ = all_layers(tmp_path)
+    out = subprocess.run([tool, "--info", "-v", str(exr)], capture_output=True, text=True, check=True).stdout
+    listed = out.split("channel list:")[1].split("\n")[0]
+    # (Names are comma-separated there, and Fichet's names hold a comma themselves.)
+    names = [c.strip() for c in listed.split(",")]
+    for name in ["R", "G", "B", "A", *PASSES, "CryptoObject00.R", "CryptoMaterial02.A"]:
+        assert name in names, f"oiiotool does not list {name}: {listed}"
+    assert " S0.365,00nm," in listed and " S0.825,00nm," in listed, listed
+    assert "cryptomatte/" in out and "colorInteropID" in out
+
+
+def test_blender_sees_the_passes_and_reads_the_same_values(tmp_path):
+    blender = shutil.which("blender")
+    assert blender, "blender (Debian package blender) is missing; tests/run.sh installs it"
+    exr, _ = all_layers(tmp_path)
+    out = tmp_path / "blender"
+    out.mkdir()
+    sockets = ["Depth", "P", "N", "Ng", "albedo", "objectId", "coverage", "reflect"]
+    script = DATA.parent / "tests" / "reference" / "blender" / "read_passes.py"
+    r = subprocess.run([blender, "-b", "--factory-startup", "--python", str(script), "--", str(exr), str(out),
+                        str(W), str(H), *sockets], capture_output=True, text=True, timeout=600)
+    line = [l for l in r.stdout.splitlines() if l.startswith("SNELL-SOCKETS ")]
+    assert line, f"Blender did not run the script:\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}"
+    seen = json.loads(line[0].split(" ", 1)[1])
+    for s in ["Combined", "Alpha", *sockets, "materialId", "refract", "CryptoObject00", "CryptoMaterial00"]:
+        assert s in seen, f"Blender shows no {s} socket: {seen}"
+    ours = OpenEXR.File(str(exr)).channels()
+
+    def channel(name):
+        # The bindings group a layer's R, G, B into one entry named after the layer.
+        if name in ours:
+            return ours[name].pixels
+        layer, c = name.rsplit(".", 1)
+        return ours[layer].pixels[..., "RGB".index(c)]
+    layer = {"Depth": ["Z"], "objectId": ["objectId.X"], "coverage": ["coverage.X"]}
+    for s in sockets:
+        names = layer.get(s) or [f"{s}.{c}" for c in ("RGB" if s in ("albedo", "reflect") else "XYZ")]
+        want = np.stack([channel(n) for n in names], axis=-1)
+        got = OpenEXR.File(str(out / f"{s}.exr")).channels()["RGBA"].pixels[..., : len(names)]
+        assert got.shape == want.shape
+        assert np.array_equal(got, want), f"{s}: Blender read {np.abs(got - want).max()} away"
+    report(f"Blender 3.4 sees {len(seen)} sockets and reads {', '.join(sockets)} bit for bit")
