@@ -15,12 +15,25 @@ pub const JSON_BYTES_PER_PIXEL: u64 = 160;
 
 /// The memory the image will take, in bytes.
 pub fn image_bytes(settings: &RenderSettings, film_json: bool) -> u64 {
-    let (w, h) = (settings.width as u64, settings.height as u64);
+    image_bytes_with(settings, film_json, &crate::film::Layers::default(), None)
+}
+
+/// The memory an image with these layers, of this window (None: all of it), takes.
+pub fn image_bytes_with(
+    settings: &RenderSettings,
+    film_json: bool,
+    layers: &crate::film::Layers,
+    window: Option<crate::film::Window>,
+) -> u64 {
+    let (w, h) = match window {
+        Some(c) => (c.width() as u64, c.height() as u64),
+        None => (settings.width as u64, settings.height as u64),
+    };
     let pixels = match settings.pixel_sampling {
         PixelSampling::Jittered => w * h,
         PixelSampling::Corners => (w + 1) * (h + 1) + w * h,
     };
-    pixels * (BYTES_PER_PIXEL + if film_json { JSON_BYTES_PER_PIXEL } else { 0 })
+    pixels * (BYTES_PER_PIXEL + layers.bytes_per_pixel() + if film_json { JSON_BYTES_PER_PIXEL } else { 0 })
 }
 
 /// The memory this process may still allocate: the smaller of the system's available

@@ -528,3 +528,47 @@ fn checkpoints_hold_the_rows_so_far() {
     assert!(String::from_utf8_lossy(&r.stderr).contains("is a checkpoint (8 of 36 rows)"));
     let _ = Window::full(1, 1);
 }
+
+/// Without a terminal, progress goes to stderr as plain lines (at most one per
+/// interval), and `--checkpoint` leaves a readable image at the output path while
+/// the render runs; the finished file is no checkpoint.
+#[test]
+fn logs_and_checkpoints_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_path = dir.path().join("two.toml");
+    std::fs::write(&scene_path, TWO_SPHERES).unwrap();
+    let out = dir.path().join("cp.exr");
+    let mut child = Command::new(snell_bin())
+        .args(["render", scene_path.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .args(["--width", "320", "--height", "240", "--spp", "256", "--threads", "1", "--checkpoint", "0.2"])
+        .env("SNELL_PROGRESS_SECONDS", "0.2")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for the first checkpoint and read it while the render goes on.
+    let start = std::time::Instant::now();
+    let mut checkpoint = None;
+    while start.elapsed() < std::time::Duration::from_secs(60) {
+        if let Ok(bytes) = std::fs::read(&out) {
+            checkpoint = Some(bytes);
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let o = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    let checkpoint = checkpoint.expect("a checkpoint appeared during the render");
+    let text = String::from_utf8_lossy(&checkpoint);
+    assert!(text.contains("snell:checkpoint"), "the first file seen is a checkpoint");
+    let cp = dir.path().join("seen.exr");
+    std::fs::write(&cp, &checkpoint).unwrap();
+    let (w, h, px) = snell::output::read_exr_rgba(&cp).expect("the checkpoint is a whole EXR");
+    assert_eq!((w, h), (320, 240));
+    assert!(px.iter().any(|p| p[3] > 0.0) && px.last().unwrap() == &[0.0; 4], "part done");
+    assert!(!String::from_utf8_lossy(&std::fs::read(&out).unwrap()).contains("snell:checkpoint"));
+    let lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("snell: ") && l.contains(" rows (")).collect();
+    assert!(lines.len() >= 2, "progress lines: {stderr}");
+    assert!(lines[0].contains("of 240 rows") && lines[0].contains("s left"), "{}", lines[0]);
+    assert!(stderr.contains("checkpoint written to"));
+}

@@ -1,6 +1,6 @@
 //! `snell render`: one scene to one EXR.
 
-use crate::budget::{RayTree, available_memory, image_bytes};
+use crate::budget::{RayTree, available_memory, image_bytes_with};
 use crate::colour::ColourSpace;
 use crate::interrupt::{self, Interrupted};
 use crate::options::{MAX_DEPTH, MAX_THREADS, RenderOptions, STACK_PER_DEPTH};
@@ -190,7 +190,12 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
     check_outputs(&targets, &scene.inputs)?;
 
     // The image must fit in memory
-    let need = image_bytes(&settings, args.film_json.is_some());
+    let need = image_bytes_with(
+        &settings,
+        args.film_json.is_some(),
+        &film_options.layers,
+        film_options.window,
+    );
     if let Some(free) = available_memory().filter(|free| need > *free) {
         bail!(
             "a {}x{} image needs about {:.1} GB{}, and {:.1} GB is free; render it smaller (--width, --height) or in parts",
@@ -420,12 +425,14 @@ fn date() -> Option<String> {
 }
 
 /// Progress for a log: without a terminal, a plain line on stderr at most every
-/// [`LOG_EVERY`], with the rows done, the time so far and an estimate of what is left.
+/// [`LOG_EVERY`] (or `SNELL_PROGRESS_SECONDS`), with the rows done, the time so far
+/// and an estimate of what is left.
 struct ProgressLog {
     rows: u64,
     done: std::sync::atomic::AtomicU64,
     start: Instant,
     last: std::sync::Mutex<Instant>,
+    every: std::time::Duration,
     on: bool,
 }
 
@@ -438,6 +445,11 @@ impl ProgressLog {
             done: 0.into(),
             start: Instant::now(),
             last: std::sync::Mutex::new(Instant::now()),
+            every: std::env::var("SNELL_PROGRESS_SECONDS")
+                .ok()
+                .and_then(|v| v.trim().parse::<f64>().ok())
+                .filter(|s| s.is_finite() && *s >= 0.0)
+                .map_or(LOG_EVERY, |s| std::time::Duration::from_secs_f64(s.min(86_400.0))),
             on: !quiet && !std::io::stderr().is_terminal(),
         }
     }
@@ -450,7 +462,7 @@ impl ProgressLog {
             return;
         }
         let Ok(mut last) = self.last.lock() else { return };
-        if last.elapsed() < LOG_EVERY {
+        if last.elapsed() < self.every {
             return;
         }
         *last = Instant::now();

@@ -135,6 +135,17 @@ pub struct Layers {
 }
 
 impl Layers {
+    /// Bytes per pixel the layers add at the busiest moment: the f64 sums, the
+    /// finished f32 passes, the EXR's channels and their encoding, and (for ids) a
+    /// few entries per pixel.
+    pub fn bytes_per_pixel(&self) -> u64 {
+        let o = Offsets::new(self);
+        let extra = (o.len - BASE) as u64;
+        let ids = if self.ids() { 2 * (24 + 3 * 16) } else { 0 };
+        let crypto = if self.cryptomatte { 2 * 12 * 4 * 2 } else { 0 };
+        extra * 8 + extra * 4 * 3 + ids + crypto
+    }
+
     fn has(&self, a: Aov) -> bool {
         self.aovs.contains(&a)
     }
