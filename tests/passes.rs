@@ -537,6 +537,8 @@ fn logs_and_checkpoints_from_the_command_line() {
     let dir = tempfile::tempdir().unwrap();
     let scene_path = dir.path().join("two.toml");
     std::fs::write(&scene_path, TWO_SPHERES).unwrap();
+    // A grey sky, so that every finished row has colour and an unfinished one none.
+    std::fs::write(&scene_path, TWO_SPHERES.replace("background = 0", "background = 0.2")).unwrap();
     let out = dir.path().join("cp.exr");
     let mut child = Command::new(snell_bin())
         .args(["render", scene_path.to_str().unwrap(), "-o", out.to_str().unwrap()])
@@ -565,7 +567,7 @@ fn logs_and_checkpoints_from_the_command_line() {
     std::fs::write(&cp, &checkpoint).unwrap();
     let (w, h, px) = snell::output::read_exr_rgba(&cp).expect("the checkpoint is a whole EXR");
     assert_eq!((w, h), (320, 240));
-    assert!(px.iter().any(|p| p[3] > 0.0) && px.last().unwrap() == &[0.0; 4], "part done");
+    assert!(px[0][0] > 0.0 && px.last().unwrap()[..3] == [0.0; 3], "part done");
     assert!(!String::from_utf8_lossy(&std::fs::read(&out).unwrap()).contains("snell:checkpoint"));
     let lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("snell: ") && l.contains(" rows (")).collect();
     assert!(lines.len() >= 2, "progress lines: {stderr}");
