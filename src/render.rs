@@ -128,14 +128,14 @@ pub fn film_spec(scene: &Scene, settings: &RenderSettings, options: &FilmOptions
             Spectrum::from_fn(|l| (r.eval(l as f32) * d65.eval(l as f32)) as f64 / y65).xyz()
         })
         .collect();
-    FilmSpec {
-        width: settings.width,
-        height: settings.height,
-        window: options.window.unwrap_or(Window::full(settings.width, settings.height)),
-        filter: settings.filter,
-        layers: options.layers.clone(),
+    FilmSpec::new(
+        settings.width,
+        settings.height,
+        options.window.unwrap_or(Window::full(settings.width, settings.height)),
+        settings.filter,
+        options.layers.clone(),
         albedo,
-    }
+    )
 }
 
 /// One camera sample, from pixel and sample index to what the film keeps: the one
@@ -150,8 +150,9 @@ struct SampleMaker<'a> {
 }
 
 impl SampleMaker<'_> {
-    /// Sample `s` of pixel (x, y); None (and counted) when its radiance is not finite.
-    fn sample(&self, x: u32, y: u32, s: u32, tally: &mut Tally) -> Option<FilmSample> {
+    /// Sample `s` of pixel (x, y) into `out`; false (and counted) when its radiance
+    /// is not finite.
+    fn sample(&self, x: u32, y: u32, s: u32, tally: &mut Tally, out: &mut FilmSample) -> bool {
         let settings = self.settings;
         let (nx, ny) = self.strata;
         let pixel = y as u64 * settings.width as u64 + x as u64;
@@ -169,9 +170,11 @@ impl SampleMaker<'_> {
             sample.l = SampledSpectrum::ZERO;
         }
         let xyz = wl.to_xyz(&sample.l);
-        tally
-            .finite(&xyz, (x, y, s))
-            .then(|| self.spec.sample(fx as f64, fy as f64, wl, xyz, &sample))
+        let ok = tally.finite(&xyz, (x, y, s));
+        if ok {
+            self.spec.fill(out, fx as f64, fy as f64, wl, xyz, &sample);
+        }
+        ok
     }
 }
 
@@ -217,7 +220,9 @@ fn render_film_banded(
     }
     let spectral_start = Instant::now();
     let spec = film_spec(scene, settings, options);
-    let integrator = Integrator::new(scene, settings).with_stop(stop);
+    let integrator = Integrator::new(scene, settings)
+        .with_stop(stop)
+        .with_terms(spec.layers.terms());
     let spectral_time = spectral_start.elapsed();
     let start = Instant::now();
     let maker = SampleMaker {
@@ -239,12 +244,13 @@ fn render_film_banded(
             .map(|&y| {
                 let mut acc = spec.row_accum(y);
                 let mut tally = Tally::default();
+                let mut sample = spec.empty_sample();
                 for x in columns.clone() {
                     if stop() {
                         break;
                     }
                     for s in 0..settings.spp {
-                        if let Some(sample) = maker.sample(x, y, s, &mut tally) {
+                        if maker.sample(x, y, s, &mut tally, &mut sample) {
                             spec.add(&mut acc, &sample);
                         }
                     }

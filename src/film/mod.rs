@@ -149,6 +149,11 @@ impl Layers {
     fn has(&self, a: Aov) -> bool {
         self.aovs.contains(&a)
     }
+    /// Whether the samples must carry the reflected and refracted terms.
+    pub fn terms(&self) -> bool {
+        self.has(Aov::Reflect) || self.has(Aov::Refract)
+    }
+
     /// Whether the film needs the surface record of each sample.
     fn surface(&self) -> bool {
         [Aov::Z, Aov::P, Aov::N, Aov::Ng, Aov::Albedo].iter().any(|a| self.has(*a))
@@ -172,6 +177,8 @@ pub struct FilmSpec {
     /// Each material's reflectance (K_D, or K_S + K_T where K_D is zero) as XYZ under
     /// D65 of unit luminance, for the albedo pass.
     pub albedo: Vec<[f64; 3]>,
+    /// Where each quantity sits in a pixel's sums (from `layers`, computed once).
+    offsets: Offsets,
 }
 
 /// Offsets of each quantity in a pixel's value vector.
@@ -295,8 +302,22 @@ fn add_id(map: &mut IdWeights, id: u32, w: f64) {
 }
 
 impl FilmSpec {
+    pub fn new(width: u32, height: u32, window: Window, filter: Filter, layers: Layers, albedo: Vec<[f64; 3]>) -> Self {
+        let offsets = Offsets::new(&layers);
+        FilmSpec {
+            width,
+            height,
+            window,
+            filter,
+            layers,
+            albedo,
+            offsets,
+        }
+    }
+
+    #[inline]
     fn offsets(&self) -> Offsets {
-        Offsets::new(&self.layers)
+        self.offsets
     }
 
     /// The source rows whose samples reach the window: the window's rows and the
@@ -330,10 +351,24 @@ impl FilmSpec {
         Accum::new(rows, &self.offsets(), self.layers.ids())
     }
 
-    /// One sample's values: what `add` splats.
-    pub fn sample(&self, fx: f64, fy: f64, wl: &Wavelengths, xyz: [f64; 3], s: &CameraSample) -> FilmSample {
+    /// A sample buffer for [`FilmSpec::fill`], reused sample after sample.
+    pub fn empty_sample(&self) -> FilmSample {
+        FilmSample {
+            fx: 0.0,
+            fy: 0.0,
+            values: vec![0.0; self.offsets().len],
+            object: None,
+            material: None,
+        }
+    }
+
+    /// Set `out` to one sample's values: what `add` splats.
+    pub fn fill(&self, out: &mut FilmSample, fx: f64, fy: f64, wl: &Wavelengths, xyz: [f64; 3], s: &CameraSample) {
         let o = self.offsets();
-        let mut values = vec![0.0; o.len];
+        let values = &mut out.values;
+        if o.len > BASE {
+            values[BASE..].fill(0.0);
+        }
         values[0] = 1.0;
         values[1..4].copy_from_slice(&xyz);
         values[4] = s.first.is_some() as u32 as f64;
@@ -348,10 +383,10 @@ impl FilmSpec {
             d[11..14].copy_from_slice(&self.albedo.get(v.material as usize).copied().unwrap_or([0.0; 3]));
         }
         if let (Some(at), Some(v)) = (o.reflect, &s.first) {
-            values[at..at + 3].copy_from_slice(&wl.to_xyz(&v.reflect));
+            values[at..at + 3].copy_from_slice(&v.reflect);
         }
         if let (Some(at), Some(v)) = (o.refract, &s.first) {
-            values[at..at + 3].copy_from_slice(&wl.to_xyz(&v.refract));
+            values[at..at + 3].copy_from_slice(&v.refract);
         }
         if let (Some(at), Some(bins)) = (o.spectral, &self.layers.spectral) {
             for i in 0..wl.n {
@@ -359,13 +394,10 @@ impl FilmSpec {
                 values[at + b] += wl.lane_weight[i] as f64 * s.l.0[i] as f64 / bins.width_nm;
             }
         }
-        FilmSample {
-            fx,
-            fy,
-            values,
-            object: s.first.map(|v| v.object),
-            material: s.first.map(|v| v.material),
-        }
+        out.fx = fx;
+        out.fy = fy;
+        out.object = s.first.map(|v| v.object);
+        out.material = s.first.map(|v| v.material);
     }
 
     /// Splat a sample into every pixel of `acc` that its filter reaches.

@@ -58,6 +58,8 @@ pub struct Integrator<'a> {
     /// Read before every ray: true stops the render (Ctrl-C), so that one pixel whose
     /// ray tree is exponential does not hold the render up.
     stop: &'a (dyn Fn() -> bool + Sync),
+    /// Whether camera samples carry the reflected and refracted terms' XYZ.
+    keep_terms: bool,
 }
 
 /// A material's spectra, tabulated over the render's packets.
@@ -91,21 +93,71 @@ struct Terms {
     reflect: SampledSpectrum,
     /// K_T I_T.
     refract: SampledSpectrum,
+    /// Whether each child was cast (the sum adds exactly the terms the recursion adds).
+    has_reflect: bool,
+    has_refract: bool,
 }
 
 impl Terms {
     /// The radiance: local + K_S I_R + K_T I_T, added in the order the recursion
-    /// always has, so the beauty keeps its bits.
+    /// adds them ([`Radiance`] for a spectrum), so the beauty keeps its bits.
     #[inline]
     fn total(&self) -> SampledSpectrum {
         let mut l = self.local;
-        if !self.reflect.is_zero() {
+        if self.has_reflect {
             l += self.reflect;
         }
-        if !self.refract.is_zero() {
+        if self.has_refract {
             l += self.refract;
         }
         l
+    }
+}
+
+/// What `shade_with` builds: a plain sum inside the recursion, or the terms kept
+/// apart at the camera's first hit. One shading function serves both, compiled once
+/// for each, so the recursion pays nothing for the passes.
+trait Radiance {
+    fn local(l: SampledSpectrum) -> Self;
+    fn reflect(&mut self, v: SampledSpectrum);
+    fn refract(&mut self, v: SampledSpectrum);
+}
+
+impl Radiance for SampledSpectrum {
+    #[inline(always)]
+    fn local(l: SampledSpectrum) -> Self {
+        l
+    }
+    #[inline(always)]
+    fn reflect(&mut self, v: SampledSpectrum) {
+        *self += v;
+    }
+    #[inline(always)]
+    fn refract(&mut self, v: SampledSpectrum) {
+        *self += v;
+    }
+}
+
+impl Radiance for Terms {
+    #[inline(always)]
+    fn local(l: SampledSpectrum) -> Self {
+        Terms {
+            local: l,
+            reflect: SampledSpectrum::ZERO,
+            refract: SampledSpectrum::ZERO,
+            has_reflect: false,
+            has_refract: false,
+        }
+    }
+    #[inline(always)]
+    fn reflect(&mut self, v: SampledSpectrum) {
+        self.reflect = v;
+        self.has_reflect = true;
+    }
+    #[inline(always)]
+    fn refract(&mut self, v: SampledSpectrum) {
+        self.refract = v;
+        self.has_refract = true;
     }
 }
 
@@ -131,9 +183,10 @@ pub struct VisibleSurface {
     pub facing: f32,
     pub object: u32,
     pub material: u32,
-    /// K_S I_R and K_T I_T at this hit.
-    pub reflect: SampledSpectrum,
-    pub refract: SampledSpectrum,
+    /// XYZ of K_S I_R and K_T I_T at this hit, when the integrator keeps them
+    /// ([`Integrator::with_terms`]); zero otherwise.
+    pub reflect: [f64; 3],
+    pub refract: [f64; 3],
 }
 
 impl<'a> Integrator<'a> {
@@ -171,7 +224,14 @@ impl<'a> Integrator<'a> {
             lights,
             background,
             stop: &|| false,
+            keep_terms: false,
         }
+    }
+
+    /// The same integrator, its camera samples carrying the XYZ of K_S I_R and
+    /// K_T I_T at the first hit (for the reflect and refract passes).
+    pub fn with_terms(self, keep: bool) -> Integrator<'a> {
+        Integrator { keep_terms: keep, ..self }
     }
 
     /// The same integrator, abandoning every ray once `stop` turns true (the render
@@ -206,10 +266,16 @@ impl<'a> Integrator<'a> {
                 counts.camera_hits += 1;
                 // In air every surface is a real interface (never a nested one).
                 let side = self.interface(&hit, ray.d.dot(hit.ng) < 0.0, Media::AIR, wl);
-                let terms = self.shade_terms(ray, &hit, side, 1, &beta, wl, Media::AIR, counts);
+                // The terms are kept apart only when a pass needs them.
+                let (l, reflect, refract) = if self.keep_terms {
+                    let terms: Terms = self.shade_with(ray, &hit, side, 1, &beta, wl, Media::AIR, counts);
+                    (terms.total(), wl.to_xyz(&terms.reflect), wl.to_xyz(&terms.refract))
+                } else {
+                    (self.shade(ray, &hit, side, 1, &beta, wl, Media::AIR, counts), [0.0; 3], [0.0; 3])
+                };
                 let facing = if ray.d.dot(hit.ng) < 0.0 { 1.0 } else { -1.0 };
                 CameraSample {
-                    l: terms.total(),
+                    l,
                     first: Some(VisibleSurface {
                         t: hit.t,
                         p: hit.p,
@@ -218,8 +284,8 @@ impl<'a> Integrator<'a> {
                         facing,
                         object: hit.object,
                         material: hit.material,
-                        reflect: terms.reflect,
-                        refract: terms.refract,
+                        reflect,
+                        refract,
                     }),
                 }
             }
@@ -290,7 +356,6 @@ impl<'a> Integrator<'a> {
     }
 
     #[allow(clippy::too_many_arguments)]
-    #[inline]
     fn shade(
         &self,
         ray: &Ray,
@@ -302,13 +367,14 @@ impl<'a> Integrator<'a> {
         media: Media,
         counts: &mut RayCounts,
     ) -> SampledSpectrum {
-        self.shade_terms(ray, hit, side, depth, beta, wl, media, counts).total()
+        self.shade_with::<SampledSpectrum>(ray, hit, side, depth, beta, wl, media, counts)
     }
 
     /// The shading equation at one hit, in its three parts: the local terms
     /// (emission, ambient, direct light), K_S I_R and K_T I_T.
     #[allow(clippy::too_many_arguments)]
-    fn shade_terms(
+    #[inline]
+    fn shade_with<R: Radiance>(
         &self,
         ray: &Ray,
         hit: &SurfaceHit,
@@ -318,7 +384,7 @@ impl<'a> Integrator<'a> {
         wl: &Wavelengths,
         media: Media,
         counts: &mut RayCounts,
-    ) -> Terms {
+    ) -> R {
         let m = &self.scene.materials[hit.material as usize];
         let mt = &self.materials[hit.material as usize];
         // Orient the normals toward the incoming ray. A two-sided surface is seen from
@@ -353,11 +419,7 @@ impl<'a> Integrator<'a> {
                 l += self.direct(&at, m, mt, intensity, &inc, beta, wl, counts);
             }
         }
-        let mut terms = Terms {
-            local: l,
-            reflect: SampledSpectrum::ZERO,
-            refract: SampledSpectrum::ZERO,
-        };
+        let mut terms = R::local(l);
         if depth >= self.max_depth {
             return terms;
         }
@@ -377,13 +439,13 @@ impl<'a> Integrator<'a> {
                 }
                 counts.reflection += 1;
                 let child = Ray::new(spawn_origin(hit.p, hit.p_error, ng, dir), dir);
-                terms.reflect = k_r * self.trace(&child, depth + 1, &beta_r, wl, media, counts);
+                terms.reflect(k_r * self.trace(&child, depth + 1, &beta_r, wl, media, counts));
             }
         }
 
         // Refracted ray(s), K_T I_T
         if let Some(interface) = interface.as_ref().filter(|_| !k_t.is_zero()) {
-            terms.refract = self.refracted(&at, interface, &k_t, depth, beta, wl, counts);
+            terms.refract(self.refracted(&at, interface, &k_t, depth, beta, wl, counts));
         }
         terms
     }
@@ -391,6 +453,7 @@ impl<'a> Integrator<'a> {
     /// `(K_D <N,L> + K_S <V,R>^n) I_L S_L` for one light (classic), or its
     /// energy-conserving form `(K_D/π + K_S (n+2)/2π <V,R>^n) <N,L> I_L S_L` (physical).
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn direct(
         &self,
         at: &Local,
