@@ -172,3 +172,83 @@ def test_blender_sees_the_passes_and_reads_the_same_values(tmp_path):
         assert got.shape == want.shape
         assert np.array_equal(got, want), f"{s}: Blender read {np.abs(got - want).max()} away"
     report(f"Blender 3.4 sees {len(seen)} sockets and reads {', '.join(sockets)} bit for bit")
+
+
+TWO_BALLS = """
+background = 0
+[camera]
+position = [0, 0, 5]
+look_at = [0, 0, 0]
+fov = 40
+resolution = [48, 36]
+[materials.grey]
+diffuse = 0.5
+[materials.red]
+diffuse = { rgb = [0.8, 0.1, 0.1] }
+[[lights]]
+type = "point"
+position = [3, 4, 6]
+intensity = 20
+[[shapes]]
+type = "sphere"
+name = "left ball"
+center = [-0.8, 0, 0]
+radius = 0.6
+material = "grey"
+[[shapes]]
+type = "sphere"
+center = [0.9, 0.2, -0.5]
+radius = 0.5
+material = "red"
+"""
+
+
+def cryptomatte_decode(channels, header, layer):
+    """Each name's matte, decoded as a Cryptomatte reader does (specification 1.2.0):
+    the manifest's hash, as float32 through `uint32_to_float32`, matched against every
+    rank's id channel, its coverage summed."""
+    keys = [k[: -len("/name")] for k in header if k.startswith("cryptomatte/") and k.endswith("/name")
+            and header_text(header, k) == layer]
+    assert len(keys) == 1, keys
+    key = keys[0]
+    assert header_text(header, key + "/hash") == "MurmurHash3_32"
+    assert header_text(header, key + "/conversion") == "uint32_to_float32"
+    manifest = json.loads(header_text(header, key + "/manifest"))
+    ranks = []
+    for k in range(3):
+        px = channels[f"{layer}{k:02d}"].pixels
+        ranks += [(px[..., 0], px[..., 1]), (px[..., 2], px[..., 3])]
+    mattes = {}
+    for name, hexid in manifest.items():
+        h = np.uint32(int(hexid, 16))
+        exponent = (h >> np.uint32(23)) & np.uint32(255)
+        if exponent == 0 or exponent == 255:
+            h = h ^ np.uint32(1 << 23)  # 0 becomes 1 and 255 becomes 254, as the clamp does
+        as_float = np.array([h], dtype=np.uint32).view(np.float32)[0]
+        mattes[name] = sum(np.where(ids == as_float, cov, 0.0) for ids, cov in ranks)
+    return key, manifest, mattes
+
+
+def test_cryptomatte_decodes_with_an_independent_hash(tmp_path):
+    import mmh3
+
+    exr, film = render(tmp_path, TWO_BALLS, "--spp", 16, "--cryptomatte", "--aov", "objectId,materialId,coverage",
+                       name="crypto")
+    header, _, _ = read_exr(exr)
+    channels = OpenEXR.File(str(exr)).channels()
+    for layer, names in [("CryptoObject", ["left ball", "sphere1"]), ("CryptoMaterial", ["grey", "red"])]:
+        key, manifest, mattes = cryptomatte_decode(channels, header, layer)
+        assert key == "cryptomatte/" + f"{mmh3.hash(layer, signed=False):08x}"[:7]
+        assert sorted(manifest) == sorted(names)
+        for n in names:
+            assert int(manifest[n], 16) == mmh3.hash(n, signed=False), n
+        # The mattes add up to coverage, and each object's matte is 1 exactly where
+        # the id pass says the pixel is wholly that object's.
+        coverage = channels["coverage.X"].pixels
+        assert np.abs(sum(mattes.values()) - coverage).max() < 1e-6
+        ids = channels[("objectId" if layer == "CryptoObject" else "materialId") + ".X"].pixels
+        for k, n in enumerate(names):
+            whole = (mattes[n] == 1.0)
+            assert whole.sum() > 50, n
+            assert np.all(ids[whole] == k + 1), n
+    report("Cryptomatte: keys, manifests and ids agree with mmh3's MurmurHash3; mattes add up to coverage")
