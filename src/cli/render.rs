@@ -264,10 +264,15 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         log.row();
     };
     let checkpoint_info = info.clone();
+    let checkpoints = std::sync::atomic::AtomicU32::new(0);
     let checkpoint_write = |film: &Film| {
         let mut i = checkpoint_info.clone();
         i.checkpoint = Some(format!("{} of {} rows", log.done(), rows));
-        match ExrWriter.write(film, &i, &output) {
+        let written = ExrWriter.write(film, &i, &output);
+        if written.is_ok() {
+            checkpoints.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
+        match written {
             Ok(()) if !args.quiet => eprintln!("snell: checkpoint written to {}", output.display()),
             Ok(()) => {}
             Err(e) => eprintln!("warning: the checkpoint was not written: {e}"),
@@ -283,13 +288,12 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
     let rendered = pool.install(|| render_film(&scene, &settings, &film_options, &on_row, &interrupt::requested));
     bar.finish_and_clear();
     let Some(rendered) = rendered else {
-        return Err(Interrupted {
-            kept: format!(
-                "the render was stopped and nothing was written; {} is as it was",
-                output.display()
-            ),
-        }
-        .into());
+        let kept = if checkpoints.load(std::sync::atomic::Ordering::Relaxed) > 0 {
+            format!("the render was stopped; {} holds its last checkpoint", output.display())
+        } else {
+            format!("the render was stopped and nothing was written; {} is as it was", output.display())
+        };
+        return Err(Interrupted { kept }.into());
     };
 
     // Write the image
