@@ -1,10 +1,13 @@
 //! From CIE XYZ to the output RGB spaces.
 //!
 //! snell's XYZ is relative to the CIE 1931 2° observer with the normalisation of
-//! docs/radiometry.md. Every output space is a fixed linear map from that XYZ; no
-//! chromatic adaptation is ever applied (docs/radiometry.md#how-white-is-handled), so
-//! a colour keeps its XYZ in every space. Values are not clamped: out-of-gamut colours
-//! keep their negative components and highlights their values above 1.
+//! docs/radiometry.md, and its white is D65. Every output space is a fixed linear map
+//! from that XYZ: for the ACES spaces, whose white is not D65, a von Kries adaptation
+//! (Bradford by default, CAT02, or none; [`Adaptation`]) comes first, so that a D65
+//! neutral stays neutral (docs/radiometry.md#how-white-is-handled). palette has no
+//! CAT02 and no ACES white, so the two 3×3 cone matrices are written here from their
+//! publications. Values are not clamped: out-of-gamut colours keep their negative
+//! components and highlights their values above 1.
 //!
 //! Linear sRGB uses the XYZ → RGB matrix that IEC 61966-2-1:1999 publishes (to four
 //! decimals, as colour-science does). palette's built-in sRGB matrix is a different
