@@ -5,7 +5,7 @@
 //! number of threads.
 
 use crate::film::{Accum, Film, FilmSample, FilmSpec, Layers, Window};
-use crate::integrator::{Integrator, RayCounts};
+use crate::integrator::{CameraSample, Integrator, RayCounts};
 use crate::sampler::{SampleRng, jitter, strata};
 use crate::scene::{Camera, Scene};
 use crate::spectrum::{Illuminant, SampledSpectrum, Spectrum, illuminant};
@@ -164,18 +164,33 @@ impl SampleMaker<'_> {
         // Wavelengths for this sample, stratified over the pixel's samples
         let wavelengths = self.integrator.wavelengths();
         let wl = wavelengths.sample(jitter(settings.seed, pixel, s, settings.spp, rng.uniform()));
-        // Trace
-        let mut sample = self.integrator.camera_sample(&self.camera.ray(fx, fy), wl, &mut tally.counts);
-        if self.transparent_background && sample.first.is_none() {
-            sample.l = SampledSpectrum::ZERO;
-        }
-        let xyz = wl.to_xyz(&sample.l);
-        let ok = tally.finite(&xyz, (x, y, s));
-        if ok {
+        let ray = self.camera.ray(fx, fy);
+        let (xyz, sample) = trace_sample(self.integrator, &ray, wl, self.transparent_background, tally, (x, y, s));
+        if let Some(xyz) = xyz {
             self.spec.fill(out, fx as f64, fy as f64, wl, xyz, &sample);
         }
-        ok
+        xyz.is_some()
     }
+}
+
+/// One camera ray traced, as both render loops trace it: its XYZ, or None (counted in
+/// `tally`, `at` being pixel and sample) when the radiance is not finite, and the
+/// sample. With a transparent background a ray that misses adds no colour.
+#[inline]
+fn trace_sample(
+    integrator: &Integrator,
+    ray: &crate::geometry::Ray,
+    wl: &crate::spectrum::Wavelengths,
+    transparent_background: bool,
+    tally: &mut Tally,
+    at: (u32, u32, u32),
+) -> (Option<[f64; 3]>, CameraSample) {
+    let mut sample = integrator.camera_sample(ray, wl, &mut tally.counts);
+    if transparent_background && sample.first.is_none() {
+        sample.l = SampledSpectrum::ZERO;
+    }
+    let xyz = wl.to_xyz(&sample.l);
+    (tally.finite(&xyz, at).then_some(xyz), sample)
 }
 
 /// Rows traced in parallel before their buffers are added into the film: enough to
@@ -306,9 +321,10 @@ fn render_corners(
                     let corner = y as u64 * cw as u64 + x as u64;
                     let mut rng = SampleRng::new(settings.seed, corner, 0);
                     let wl = wavelengths.sample(rng.uniform());
-                    let (l, hit) = integrator.camera_ray(&camera.ray(x as f32, y as f32), wl, &mut tally.counts);
-                    let xyz = wl.to_xyz(&l);
-                    (if tally.finite(&xyz, (x, y, 0)) { xyz } else { [0.0; 3] }, hit)
+                    let ray = camera.ray(x as f32, y as f32);
+                    // A corner whose radiance is not finite counts as black.
+                    let (xyz, sample) = trace_sample(&integrator, &ray, wl, false, &mut tally, (x, y, 0));
+                    (xyz.unwrap_or([0.0; 3]), sample.first.is_some())
                 })
                 .collect();
             on_row();

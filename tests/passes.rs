@@ -574,3 +574,85 @@ fn logs_and_checkpoints_from_the_command_line() {
     assert!(lines[0].contains("of 240 rows") && lines[0].contains("s left"), "{}", lines[0]);
     assert!(stderr.contains("checkpoint written to"));
 }
+
+/// `--alpha coverage` under a bright sky: alpha is the coverage pass, a pixel that
+/// sees only sky is (0, 0, 0, 0), and the sky still shows in the mirror ball; with
+/// the default `auto` the same sky gives alpha 1 everywhere.
+#[test]
+fn alpha_coverage_whatever_the_background() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_path = dir.path().join("sky.toml");
+    let text = TWO_SPHERES
+        .replace("background = 0", "background = { rgb = [0.3, 0.5, 0.9] }")
+        .replace("diffuse = 0.5", "specular = 0.9\nexponent = 1000");
+    std::fs::write(&scene_path, text).unwrap();
+    let s = scene_path.to_str().unwrap();
+    let read = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec!["render", s, "-o", out.to_str().unwrap(), "--spp", "4", "-q"];
+        args.extend(extra);
+        let o = run_snell(&args, dir.path());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        snell::output::read_exr_rgba(&out).unwrap().2
+    };
+    let auto = read("auto.exr", &[]);
+    assert!(auto.iter().all(|p| p[3] == 1.0));
+    let cov = read("cov.exr", &["--alpha", "coverage"]);
+    // The film's own coverage, from the library, is the reference.
+    let sc = scene(&std::fs::read_to_string(&scene_path).unwrap());
+    let set = settings(
+        &sc,
+        RenderOptions {
+            spp: Some(4),
+            ..Default::default()
+        },
+    );
+    let film = render_film(&sc, &set, &FilmOptions::default(), &|| {}, &|| false).unwrap().film;
+    let (mut sky, mut mirror_sky) = (0, 0);
+    for (i, p) in cov.iter().enumerate() {
+        assert_eq!(p[3], film.coverage[i], "pixel {i}");
+        if film.coverage[i] == 0.0 {
+            sky += 1;
+            assert_eq!(p[..3], [0.0; 3], "pixel {i} sees only sky");
+        }
+        // On the mirror ball the sky's blue is reflected: blue above red.
+        if film.coverage[i] == 1.0 && auto[i][2] > auto[i][0] * 1.5 {
+            mirror_sky += 1;
+            assert_eq!(p[..3], auto[i][..3], "pixel {i}: a wholly covered pixel keeps its colour");
+        }
+    }
+    assert!(sky > 500 && mirror_sky > 20, "{sky} sky pixels, {mirror_sky} mirror pixels seeing sky");
+}
+
+/// Crops in half floats, PIZ-compressed and tiled merge into the whole render's
+/// bytes too.
+#[test]
+fn half_tiled_piz_crops_merge_bit_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_path = dir.path().join("two.toml");
+    std::fs::write(&scene_path, TWO_SPHERES).unwrap();
+    let s = scene_path.to_str().unwrap();
+    let common = [
+        "--spp", "2", "--width", "40", "--height", "24", "--half", "--compression", "piz", "--tile", "16", "--aov",
+        "Z,N,objectId", "--cryptomatte", "--filter", "mitchell", "-q",
+    ];
+    let render = |name: &str, crop: Option<&str>| {
+        let out = dir.path().join(name);
+        let mut args = vec!["render", s, "-o", out.to_str().unwrap()];
+        args.extend(common);
+        if let Some(c) = crop {
+            args.extend(["--crop", c]);
+        }
+        let o = run_snell(&args, dir.path());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out.to_str().unwrap().to_owned()
+    };
+    let whole = render("whole.exr", None);
+    let a = render("a.exr", Some("0,0,23,24"));
+    let b = render("b.exr", Some("23,0,40,7"));
+    let c = render("c.exr", Some("23,7,40,24"));
+    let merged = dir.path().join("m.exr");
+    let o = run_snell(&["merge", &c, &a, &b, "-o", merged.to_str().unwrap()], dir.path());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read(&merged).unwrap() == std::fs::read(&whole).unwrap());
+}

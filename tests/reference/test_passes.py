@@ -252,3 +252,49 @@ def test_cryptomatte_decodes_with_an_independent_hash(tmp_path):
             assert whole.sum() > 50, n
             assert np.all(ids[whole] == k + 1), n
     report("Cryptomatte: keys, manifests and ids agree with mmh3's MurmurHash3; mattes add up to coverage")
+
+
+def test_metadata_and_camera_matrices(tmp_path):
+    """Every setting that changes pixels is in the header, and the camera matrices
+    are right: each hit's world position (the P pass) through worldToNDC lands in its
+    own pixel, and through worldToCamera lies at its depth (Z) from the origin."""
+    exr, _ = render(tmp_path, TWO_BALLS, "--spp", 4, "--aov", "P,Z", "--filter", "box", "--dispersion",
+                    "split", "--dispersion-tolerance", 0.5, "--seed", 7, name="meta")
+    header, _, _ = read_exr(exr)
+    want = {"snell:spp": 4, "snell:seed": "7", "snell:filter": "box", "snell:dispersion": "split",
+            "snell:mode": "classic", "snell:colourSpace": "srgb", "snell:adaptation": "bradford",
+            "snell:pixelSampling": "jittered", "snell:alpha": "coverage", "colorInteropID": "lin_rec709_scene"}
+    for k, v in want.items():
+        got = header[k]
+        got = got.decode() if isinstance(got, bytes) else got
+        assert got == v, (k, got, v)
+    assert abs(header["snell:dispersionTolerance"] - 0.5) < 1e-6
+    assert abs(header["fov"] - 40) < 1e-4
+    assert header["snell:renderSeconds"] > 0
+    date = header_text(header, "capDate")
+    assert len(date) == 19 and date[4] == ":" and date[10] == " ", date
+    channels = OpenEXR.File(str(exr)).channels()
+    p = np.stack([channels[f"P.{c}"].pixels for c in "XYZ"], axis=-1).astype(np.float64)
+    z = channels["Z"].pixels.astype(np.float64)
+    hit = np.isfinite(z)
+    assert hit.sum() > 150
+    ones = np.ones(p.shape[:2] + (1,))
+    ph = np.concatenate([p, ones], axis=-1)
+    to_camera = np.asarray(header["worldToCamera"], dtype=np.float64).reshape(4, 4)
+    to_ndc = np.asarray(header["worldToNDC"], dtype=np.float64).reshape(4, 4)
+    cam = ph @ to_camera  # Imath: row vectors
+    assert np.all(cam[..., 2][hit] < 0), "the camera looks down -z"
+    dist = np.linalg.norm(cam[..., :3], axis=-1)
+    # A pixel's P and Z are means over its samples, so they agree to the pixel's spread.
+    assert np.abs(dist - z)[hit].max() < 0.05 * z[hit].max()
+    ndc = ph @ to_ndc
+    ndc = ndc[..., :2] / ndc[..., 3:4]
+    h, w = z.shape
+    ys, xs = np.mgrid[0:h, 0:w]
+    centre = np.stack([(xs + 0.5) / w * 2 - 1, 1 - (ys + 0.5) / h * 2], axis=-1)
+    # Box filter: a pixel's samples, and so the mean of their positions (on a sphere's
+    # convex silhouette, projected), lie inside the pixel: within half a pixel of
+    # its centre on each axis.
+    off = np.abs(ndc - centre)[hit] * np.array([w / 2, h / 2])
+    assert off.max() < 0.5 + 1e-3, off.max()
+    report(f"worldToNDC puts each hit's mean position within {off.max():.3f} pixel of its pixel centre")
