@@ -3,7 +3,7 @@
 //! `snell colour` prints this, so a test that disagrees with a reference can say
 //! which stage is wrong (the spectrum, the XYZ integration, or the matrix).
 
-use crate::colour::ColourSpace;
+use crate::colour::{Adaptation, ColourSpace};
 use crate::sampler::{SampleRng, jitter};
 use crate::spectrum::{Spectrum, WavelengthSampler};
 
@@ -20,13 +20,21 @@ pub struct Probe {
     pub rgb: [f64; 3],
     /// `xyz_1nm` in the chosen output space.
     pub rgb_1nm: [f64; 3],
-    /// The output space and its matrix (rows first).
+    /// The output space, the white adaptation, and the matrix applied (rows first).
     pub colour_space: &'static str,
+    pub adaptation: &'static str,
     pub rgb_from_xyz: [[f64; 3]; 3],
 }
 
 /// Probe `spectrum` with `samples` packets from `sampler`, seeded by `seed`.
-pub fn probe(spectrum: &Spectrum, sampler: &WavelengthSampler, samples: u32, seed: u64, space: ColourSpace) -> Probe {
+pub fn probe(
+    spectrum: &Spectrum,
+    sampler: &WavelengthSampler,
+    samples: u32,
+    seed: u64,
+    space: ColourSpace,
+    adapt: Adaptation,
+) -> Probe {
     // Stage 1: the 1 nm sum, the reference the sampler estimates
     let xyz_1nm = spectrum.xyz();
     // Stage 2: the renderer's estimator, packet by packet
@@ -40,13 +48,14 @@ pub fn probe(spectrum: &Spectrum, sampler: &WavelengthSampler, samples: u32, see
         }
     }
     // Stage 3: the output space
-    let convert = space.converter();
+    let convert = space.converter_adapted(adapt);
     Probe {
         xyz_1nm,
         xyz,
         rgb: convert(xyz),
         rgb_1nm: convert(xyz_1nm),
         colour_space: space.key(),
-        rgb_from_xyz: space.rgb_from_xyz(),
+        adaptation: adapt.key(),
+        rgb_from_xyz: space.rgb_from_xyz_adapted(adapt),
     }
 }

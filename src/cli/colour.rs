@@ -29,6 +29,9 @@ pub struct ColourArgs {
     /// Output colour space.
     #[arg(long, value_enum, default_value_t)]
     pub colour_space: ColourSpace,
+    /// White adaptation from D65 to the output space's white, as for `render`.
+    #[arg(long, value_enum, default_value_t)]
+    pub adapt: crate::colour::Adaptation,
     /// Wavelengths per packet, as for `render`.
     #[arg(long, default_value_t = DEFAULT_WAVELENGTHS as u32,
           value_parser = clap::value_parser!(u32).range(1..=MAX_WAVELENGTHS as i64))]
@@ -58,7 +61,10 @@ struct SpaceInfo {
     green: [f64; 2],
     blue: [f64; 2],
     white: [f64; 2],
+    /// The space's own matrix, for XYZ relative to its white.
     rgb_from_xyz: [[f64; 3]; 3],
+    /// What `render` applies to snell's D65-relative XYZ under `--adapt`.
+    rgb_from_d65_xyz: [[f64; 3]; 3],
 }
 
 pub fn run(args: &ColourArgs) -> Result<()> {
@@ -75,6 +81,7 @@ pub fn run(args: &ColourArgs) -> Result<()> {
                     blue: c.blue,
                     white: c.white,
                     rgb_from_xyz: s.rgb_from_xyz(),
+                    rgb_from_d65_xyz: s.rgb_from_xyz_adapted(args.adapt),
                 }
             })
             .collect();
@@ -101,7 +108,7 @@ pub fn run(args: &ColourArgs) -> Result<()> {
         _ => None,
     };
     let sampler = WavelengthSampler::new(args.wavelength_sampling, args.wavelengths as usize, emitters.as_ref());
-    let p = probe(&spectrum, &sampler, args.samples, args.seed, args.colour_space);
+    let p = probe(&spectrum, &sampler, args.samples, args.seed, args.colour_space, args.adapt);
     #[derive(serde::Serialize)]
     struct Out {
         #[serde(flatten)]

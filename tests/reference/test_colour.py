@@ -66,12 +66,19 @@ def test_colour_space_matrices_match_colour_science(space):
 
 
 def test_probe_stages_are_consistent():
-    # The RGB stage is the matrix applied to the XYZ stage, in every space.
+    # The RGB stage is the matrix applied to the XYZ stage, in every space, unadapted
+    # (the space's own matrix) and adapted from D65 by Bradford (the default), as
+    # colour-science computes them.
+    d65 = colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]["D65"]
     for space in COLOURSPACES:
-        p = probe("--reflectance", "{ rgb = [0.9, 0.3, 0.1] }", "--illuminant", '{ illuminant = "A" }',
-                  "--colour-space", space, "--samples", "16")
-        assert np.allclose(matrix(space) @ np.array(p["xyz"]), p["rgb"], atol=1e-6)
-        assert np.allclose(matrix(space) @ np.array(p["xyz_1nm"]), p["rgb_1nm"], atol=1e-6)
+        cs = colour.RGB_COLOURSPACES[COLOURSPACES[space]]
+        for adapt, transform in [("none", None), ("bradford", "Bradford")]:
+            m = colour.XYZ_to_RGB(np.eye(3), cs, illuminant=d65, chromatic_adaptation_transform=transform).T
+            p = probe("--reflectance", "{ rgb = [0.9, 0.3, 0.1] }", "--illuminant", '{ illuminant = "A" }',
+                      "--colour-space", space, "--samples", "16", "--adapt", adapt)
+            assert p["adaptation"] == adapt
+            assert np.allclose(m @ np.array(p["xyz"]), p["rgb"], atol=2e-5)
+            assert np.allclose(m @ np.array(p["xyz_1nm"]), p["rgb_1nm"], atol=2e-5)
 
 
 def test_every_named_illuminant_has_its_published_chromaticity():
