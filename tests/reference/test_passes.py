@@ -298,3 +298,35 @@ def test_metadata_and_camera_matrices(tmp_path):
     off = np.abs(ndc - centre)[hit] * np.array([w / 2, h / 2])
     assert off.max() < 0.5 + 1e-3, off.max()
     report(f"worldToNDC puts each hit's mean position within {off.max():.3f} pixel of its pixel centre")
+
+
+GREY_SKY = """
+background = { rgb = [0.1866, 0.1866, 0.1866] }
+[camera]
+position = [0, 0, 5]
+look_at = [0, 0, 0]
+fov = 40
+resolution = [16, 12]
+"""
+
+
+def test_blender_sees_an_acescg_grey_as_grey(tmp_path):
+    """The complaint this fixes: a D65 grey written as ACEScg and read in Blender as
+    "Linear ACEScg" came back blue. With Bradford adaptation it comes back grey."""
+    blender = shutil.which("blender")
+    assert blender, "blender (Debian package blender) is missing; tests/run.sh installs it"
+    script = DATA.parent / "tests" / "reference" / "blender" / "read_passes.py"
+    spread = {}
+    for adapt in ["bradford", "none"]:
+        exr, _ = render(tmp_path, GREY_SKY, "--spp", 4, "--colour-space", "acescg", "--adapt", adapt, name=adapt)
+        out = tmp_path / f"blender-{adapt}"
+        out.mkdir()
+        r = subprocess.run([blender, "-b", "--factory-startup", "--python", str(script), "--", str(exr), str(out),
+                            "16", "12", "colorspace=Linear ACEScg", "Image"], capture_output=True, text=True,
+                           timeout=600)
+        assert (out / "Image.exr").exists(), f"Blender wrote nothing:\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}"
+        rgb = OpenEXR.File(str(out / "Image.exr")).channels()["RGBA"].pixels[..., :3].reshape(-1, 3).mean(axis=0)
+        spread[adapt] = (rgb.max() - rgb.min()) / rgb.mean()
+        report(f"Blender 3.4, Linear ACEScg, --adapt {adapt}: grey 0.1866 reads as {np.round(rgb, 4).tolist()}")
+    assert spread["bradford"] < 1e-3, spread
+    assert spread["none"] > 5e-2, spread  # the fault it fixes is real

@@ -3,7 +3,8 @@ load a snell EXR, print the sockets of a compositor Image node, and write each
 named pass back out through the compositor as an RGBA float EXR, so the test can
 compare what Blender read with what snell wrote.
 
-Arguments after `--`: EXR, output folder, width, height, pass socket names..."""
+Arguments after `--`: EXR, output folder, width, height, optionally
+`colorspace=NAME` (the image's input colour space), then pass socket names..."""
 
 import json
 import sys
@@ -28,6 +29,8 @@ scene.use_nodes = True
 tree = scene.node_tree
 for n in list(tree.nodes):
     tree.nodes.remove(n)
+if args[4:5] and args[4].startswith("colorspace="):
+    image.colorspace_settings.name = args.pop(4).split("=", 1)[1]
 node = tree.nodes.new("CompositorNodeImage")
 node.image = image
 composite = tree.nodes.new("CompositorNodeComposite")
