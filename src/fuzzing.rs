@@ -3,8 +3,10 @@
 //! an abort or a hang is a failure. The same functions replay the committed corpus
 //! and every crash found, as ordinary tests (tests/fuzz_replay.rs).
 //!
-//! A scene that parses is also rendered, at 2×2 pixels, four wavelengths and depth 3,
-//! so the fuzzers reach the integrator and the BVH with what the parsers let through.
+//! A scene that parses is also rendered, at 3×2 pixels, four wavelengths and depth 3,
+//! so the fuzzers reach the integrator and the BVH with what the parsers let through:
+//! once plainly, once with every pass, Cryptomatte and spectral bins, through the
+//! scene's own filter (box unless it says otherwise) into a crop of the middle column.
 
 use crate::geometry::{Geometry, Transform, read_obj};
 use crate::options::RenderOptions;
@@ -27,7 +29,7 @@ fn render_small(scene: &Scene) {
         return;
     }
     let options = RenderOptions {
-        width: Some(2),
+        width: Some(3),
         height: Some(2),
         wavelengths: Some(4),
         max_depth: Some(3),
@@ -35,6 +37,26 @@ fn render_small(scene: &Scene) {
     };
     if let Ok(settings) = RenderSettings::for_scene(&options, scene) {
         let _ = render(scene, &settings, &|| {});
+        let layers = crate::film::Layers {
+            aovs: crate::film::Aov::ALL.to_vec(),
+            cryptomatte: true,
+            spectral: Some(crate::film::Bins::new(47.0)),
+        };
+        let options = crate::render::FilmOptions {
+            window: Some(crate::film::Window {
+                x0: 1,
+                y0: 0,
+                x1: 2,
+                y1: 2,
+            }),
+            layers,
+            transparent_background: true,
+            checkpoint: None,
+        };
+        if let Some(r) = crate::render::render_film(scene, &settings, &options, &|| {}, &|| false) {
+            let info = crate::output::ImageInfo::new(scene, &settings);
+            let _ = crate::output::exr_bytes(&r.film, &info);
+        }
     }
 }
 
@@ -97,6 +119,9 @@ pub fn cli(data: &[u8]) {
         {
             let _ = crate::budget::image_bytes(&settings, args.film_json.is_some());
             let _ = crate::budget::RayTree::bound(room, &settings);
+            if let Ok(film) = crate::cli::film_options(&args.exr, &settings) {
+                let _ = crate::budget::image_bytes_with(&settings, false, &film.layers, film.window);
+            }
         }
     }
 }

@@ -8,8 +8,8 @@ use crate::film::{Accum, Film, FilmSample, FilmSpec, Layers, Window};
 use crate::integrator::{CameraSample, Integrator, RayCounts};
 use crate::sampler::{SampleRng, jitter, strata};
 use crate::scene::{Camera, Scene};
-use crate::spectrum::{Illuminant, SampledSpectrum, Spectrum, illuminant};
 use crate::settings::{PixelSampling, RenderSettings};
+use crate::spectrum::{Illuminant, SampledSpectrum, Spectrum, illuminant};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -70,8 +70,12 @@ impl Tally {
     }
 }
 
+/// How often to hand out the film so far, and to whom.
+pub type Checkpoint<'a> = (Duration, &'a (dyn Fn(&Film) + Sync));
+
 /// What a render writes into its film beyond the defaults: the window, the layers,
 /// alpha, and a checkpoint callback.
+#[derive(Default)]
 pub struct FilmOptions<'a> {
     /// The pixels to render; None for the whole image.
     pub window: Option<Window>,
@@ -80,18 +84,7 @@ pub struct FilmOptions<'a> {
     /// only in reflections and through glass), so that alpha can be coverage.
     pub transparent_background: bool,
     /// Called with the film so far, at most once per interval (between bands of rows).
-    pub checkpoint: Option<(Duration, &'a (dyn Fn(&Film) + Sync))>,
-}
-
-impl Default for FilmOptions<'_> {
-    fn default() -> Self {
-        FilmOptions {
-            window: None,
-            layers: Layers::default(),
-            transparent_background: false,
-            checkpoint: None,
-        }
-    }
+    pub checkpoint: Option<Checkpoint<'a>>,
 }
 
 /// Render `scene` with `settings`; `on_row` is called once per finished row (for a

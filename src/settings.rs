@@ -2,8 +2,8 @@
 //! unchecked number. Values come from the command line, then the scene's `[render]`
 //! table, then the defaults below.
 
-use crate::options::{Dispersion, MAX_DEPTH, MAX_RESOLUTION, MAX_SPP, MAX_TOLERANCE_DEG, RenderOptions, ShadingMode};
 use crate::film::Filter;
+use crate::options::{Dispersion, MAX_DEPTH, MAX_RESOLUTION, MAX_SPP, MAX_TOLERANCE_DEG, RenderOptions, ShadingMode};
 use crate::scene::Scene;
 use crate::spectrum::{MAX_WAVELENGTHS, WavelengthSampling};
 

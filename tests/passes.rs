@@ -95,7 +95,7 @@ fn render_passes(scene_text: &str, spp: u32, layers: Layers, filter: Filter) -> 
     render_film(&s, &set, &options, &|| {}, &|| false).unwrap().film
 }
 
-fn pass<'f>(film: &'f Film, p: Pass) -> &'f [f32] {
+fn pass(film: &Film, p: Pass) -> &[f32] {
     &film.passes.iter().find(|(q, _)| *q == p).expect("pass present").1
 }
 
@@ -234,7 +234,11 @@ fn cryptomatte_coverage_matches_the_silhouettes() {
     let mut totals = [0.0f64; 2];
     for (i, ranks) in film.ids[0].iter().enumerate() {
         let sum: f32 = ranks.iter().map(|(_, c)| c).sum();
-        assert!((sum - cov[i]).abs() < 1e-6, "pixel {i}: ranks {ranks:?}, coverage {}", cov[i]);
+        assert!(
+            (sum - cov[i]).abs() < 1e-6,
+            "pixel {i}: ranks {ranks:?}, coverage {}",
+            cov[i]
+        );
         for (id, c) in ranks {
             totals[*id as usize] += *c as f64;
         }
@@ -368,7 +372,7 @@ fn cuts(n: u32, seed: u64) -> Vec<u32> {
         s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         v.push(1 + ((s >> 33) as u32) % (n - 1));
     }
-    if seed % 5 == 0 {
+    if seed.is_multiple_of(5) {
         v.push(n - 1);
     }
     v.sort();
@@ -446,7 +450,17 @@ fn bad_merges_are_refused() {
     let s = scene_path.to_str().unwrap();
     let render = |name: &str, extra: &[&str]| -> String {
         let out = dir.path().join(name);
-        let mut args = vec!["render", s, "-o", out.to_str().unwrap(), "--width", "20", "--height", "10", "-q"];
+        let mut args = vec![
+            "render",
+            s,
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "20",
+            "--height",
+            "10",
+            "-q",
+        ];
         args.extend(extra);
         let o = run_snell(&args, dir.path());
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -500,7 +514,9 @@ fn checkpoints_hold_the_rows_so_far() {
             ..Default::default()
         },
     );
-    let plain = render_film(&s, &set, &FilmOptions::default(), &|| {}, &|| false).unwrap().film;
+    let plain = render_film(&s, &set, &FilmOptions::default(), &|| {}, &|| false)
+        .unwrap()
+        .film;
     let seen = std::sync::Mutex::new(Vec::new());
     let keep = |f: &Film| seen.lock().unwrap().push(f.clone());
     let options = FilmOptions {
@@ -524,7 +540,10 @@ fn checkpoints_hold_the_rows_so_far() {
     info.checkpoint = Some("8 of 36 rows".into());
     snell::output::ImageWriter::write(&snell::output::ExrWriter, &seen[1], &info, &path).unwrap();
     let out = dir.path().join("m.exr");
-    let r = run_snell(&["merge", "-o", out.to_str().unwrap(), path.to_str().unwrap()], dir.path());
+    let r = run_snell(
+        &["merge", "-o", out.to_str().unwrap(), path.to_str().unwrap()],
+        dir.path(),
+    );
     assert!(String::from_utf8_lossy(&r.stderr).contains("is a checkpoint (8 of 36 rows)"));
     let _ = Window::full(1, 1);
 }
@@ -540,9 +559,20 @@ fn logs_and_checkpoints_from_the_command_line() {
     // A grey sky, so that every finished row has colour and an unfinished one none.
     std::fs::write(&scene_path, TWO_SPHERES.replace("background = 0", "background = 0.2")).unwrap();
     let out = dir.path().join("cp.exr");
-    let mut child = Command::new(snell_bin())
+    let child = Command::new(snell_bin())
         .args(["render", scene_path.to_str().unwrap(), "-o", out.to_str().unwrap()])
-        .args(["--width", "320", "--height", "240", "--spp", "256", "--threads", "1", "--checkpoint", "0.2"])
+        .args([
+            "--width",
+            "320",
+            "--height",
+            "240",
+            "--spp",
+            "256",
+            "--threads",
+            "1",
+            "--checkpoint",
+            "0.2",
+        ])
         .env("SNELL_PROGRESS_SECONDS", "0.2")
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -569,9 +599,16 @@ fn logs_and_checkpoints_from_the_command_line() {
     assert_eq!((w, h), (320, 240));
     assert!(px[0][0] > 0.0 && px.last().unwrap()[..3] == [0.0; 3], "part done");
     assert!(!String::from_utf8_lossy(&std::fs::read(&out).unwrap()).contains("snell:checkpoint"));
-    let lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("snell: ") && l.contains(" rows (")).collect();
+    let lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("snell: ") && l.contains(" rows ("))
+        .collect();
     assert!(lines.len() >= 2, "progress lines: {stderr}");
-    assert!(lines[0].contains("of 240 rows") && lines[0].contains("s left"), "{}", lines[0]);
+    assert!(
+        lines[0].contains("of 240 rows") && lines[0].contains("s left"),
+        "{}",
+        lines[0]
+    );
     assert!(stderr.contains("checkpoint written to"));
 }
 
@@ -607,7 +644,9 @@ fn alpha_coverage_whatever_the_background() {
             ..Default::default()
         },
     );
-    let film = render_film(&sc, &set, &FilmOptions::default(), &|| {}, &|| false).unwrap().film;
+    let film = render_film(&sc, &set, &FilmOptions::default(), &|| {}, &|| false)
+        .unwrap()
+        .film;
     let (mut sky, mut mirror_sky) = (0, 0);
     for (i, p) in cov.iter().enumerate() {
         assert_eq!(p[3], film.coverage[i], "pixel {i}");
@@ -618,10 +657,17 @@ fn alpha_coverage_whatever_the_background() {
         // On the mirror ball the sky's blue is reflected: blue above red.
         if film.coverage[i] == 1.0 && auto[i][2] > auto[i][0] * 1.5 {
             mirror_sky += 1;
-            assert_eq!(p[..3], auto[i][..3], "pixel {i}: a wholly covered pixel keeps its colour");
+            assert_eq!(
+                p[..3],
+                auto[i][..3],
+                "pixel {i}: a wholly covered pixel keeps its colour"
+            );
         }
     }
-    assert!(sky > 500 && mirror_sky > 20, "{sky} sky pixels, {mirror_sky} mirror pixels seeing sky");
+    assert!(
+        sky > 500 && mirror_sky > 20,
+        "{sky} sky pixels, {mirror_sky} mirror pixels seeing sky"
+    );
 }
 
 /// Crops in half floats, PIZ-compressed and tiled merge into the whole render's
@@ -633,8 +679,23 @@ fn half_tiled_piz_crops_merge_bit_identical() {
     std::fs::write(&scene_path, TWO_SPHERES).unwrap();
     let s = scene_path.to_str().unwrap();
     let common = [
-        "--spp", "2", "--width", "40", "--height", "24", "--half", "--compression", "piz", "--tile", "16", "--aov",
-        "Z,N,objectId", "--cryptomatte", "--filter", "mitchell", "-q",
+        "--spp",
+        "2",
+        "--width",
+        "40",
+        "--height",
+        "24",
+        "--half",
+        "--compression",
+        "piz",
+        "--tile",
+        "16",
+        "--aov",
+        "Z,N,objectId",
+        "--cryptomatte",
+        "--filter",
+        "mitchell",
+        "-q",
     ];
     let render = |name: &str, crop: Option<&str>| {
         let out = dir.path().join(name);

@@ -7,7 +7,10 @@ use snell::geometry::{Geometry, MeshData, Primitive, Ray, Sphere, SurfaceHit, Tr
 use snell::sampler::SampleRng;
 
 fn accel_of(prims: Vec<Primitive>) -> Accel {
-    Accel::build(Geometry { prims, ..Default::default() })
+    Accel::build(Geometry {
+        prims,
+        ..Default::default()
+    })
 }
 
 fn sphere(center: Vec3A, radius: f32, tf: &Transform) -> Primitive {

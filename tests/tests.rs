@@ -8,8 +8,9 @@ mod dispersion; // Abbe form, F/C lines, prism deviation, slab energy, TIR in a 
 mod docs; // every TOML snippet in docs/scene-format.md parses
 mod fuzz_replay; // every fuzz corpus input and past crash through snell::fuzzing, no panic
 mod nff; // NFF entities and errors, cones, concave polygons, exact SPD statistics, the SPD scenes
-mod optics;mod passes; // data passes against analytic spheres, Cryptomatte coverage, crops that merge bit-identical, bad merges, checkpoints
- // Snell's law per wavelength, total internal reflection, Fresnel
+mod optics;
+mod passes; // data passes against analytic spheres, Cryptomatte coverage, crops that merge bit-identical, bad merges, checkpoints
+// Snell's law per wavelength, total internal reflection, Fresnel
 mod recursion; // cutoff ray counts, analytic radiance, invisible objects, transmissive shadows
 mod reliability; // signals during a render and a write, the depth limit, nested media, the ray-tree warning, --help
 mod shapes; // intersections per shape and seeded re-intersection from spawned rays

@@ -108,7 +108,14 @@ pub fn run(args: &ColourArgs) -> Result<()> {
         _ => None,
     };
     let sampler = WavelengthSampler::new(args.wavelength_sampling, args.wavelengths as usize, emitters.as_ref());
-    let p = probe(&spectrum, &sampler, args.samples, args.seed, args.colour_space, args.adapt);
+    let p = probe(
+        &spectrum,
+        &sampler,
+        args.samples,
+        args.seed,
+        args.colour_space,
+        args.adapt,
+    );
     #[derive(serde::Serialize)]
     struct Out {
         #[serde(flatten)]

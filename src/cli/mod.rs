@@ -12,6 +12,7 @@ pub use convert::PovArgs;
 pub use generate::GenerateArgs;
 pub use merge::MergeArgs;
 pub use render::RenderArgs;
+pub(crate) use render::film_options;
 
 use crate::scene::DEFAULT_SCENE;
 use anyhow::Result;
@@ -31,7 +32,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Render a scene file (TOML .toml or NFF .nff; see docs/scene-format.md) to an EXR.
-    Render(RenderArgs),
+    Render(Box<RenderArgs>),
     /// Print, as JSON, the XYZ and RGB of one spectrum through the renderer's own
     /// colour pipeline (docs/radiometry.md), or the output colour spaces' matrices.
     Colour(ColourArgs),

@@ -1,15 +1,15 @@
 //! `snell render`: one scene to one EXR.
 
 use crate::budget::{RayTree, available_memory, image_bytes_with};
+use crate::colour::Adaptation;
 use crate::colour::ColourSpace;
+use crate::film::{Aov, Bins, Film, Layers, Window};
 use crate::interrupt::{self, Interrupted};
 use crate::options::{MAX_DEPTH, MAX_THREADS, RenderOptions, STACK_PER_DEPTH};
+use crate::output::Codec;
 use crate::output::{
     ExrWriter, FilmJsonWriter, ImageInfo, ImageWriter, PngWriter, Target, check_outputs, write_text_atomically,
 };
-use crate::colour::Adaptation;
-use crate::film::{Aov, Bins, Film, Layers, Window};
-use crate::output::Codec;
 use crate::render::{FilmOptions, render_film};
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
@@ -113,7 +113,9 @@ fn parse_aov(s: &str) -> Result<Vec<Aov>, String> {
         return Ok(Aov::ALL.to_vec());
     }
     Aov::from_str(s, false).map(|a| vec![a]).map_err(|_| {
-        format!("unknown pass `{s}`; expected all, Z, P, N, Ng, albedo, objectId, materialId, coverage, reflect or refract")
+        format!(
+            "unknown pass `{s}`; expected all, Z, P, N, Ng, albedo, objectId, materialId, coverage, reflect or refract"
+        )
     })
 }
 
@@ -171,7 +173,7 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
     }
     .context("cannot load the scene")?;
     let settings = RenderSettings::for_scene(&args.options, &scene)?;
-    let film_options = film_options(&args.exr, &settings, &scene)?;
+    let film_options = film_options(&args.exr, &settings)?;
 
     // Every output must be writable, and none may replace an input or another output
     let mut targets = vec![Target {
@@ -254,7 +256,9 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
     info.date = date();
     let rows = {
         let m = settings.filter.margin();
-        let w = film_options.window.unwrap_or(Window::full(settings.width, settings.height));
+        let w = film_options
+            .window
+            .unwrap_or(Window::full(settings.width, settings.height));
         ((w.y1 + m).min(settings.height) - w.y0.saturating_sub(m)) as u64
     };
     let bar = progress_bar(rows, args.quiet);
@@ -279,10 +283,12 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         }
     };
     let film_options = FilmOptions {
-        checkpoint: args
-            .exr
-            .checkpoint
-            .map(|s| (std::time::Duration::from_secs_f64(s), &checkpoint_write as &(dyn Fn(&Film) + Sync))),
+        checkpoint: args.exr.checkpoint.map(|s| {
+            (
+                std::time::Duration::from_secs_f64(s),
+                &checkpoint_write as &(dyn Fn(&Film) + Sync),
+            )
+        }),
         ..film_options
     };
     let rendered = pool.install(|| render_film(&scene, &settings, &film_options, &on_row, &interrupt::requested));
@@ -291,7 +297,10 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         let kept = if checkpoints.load(std::sync::atomic::Ordering::Relaxed) > 0 {
             format!("the render was stopped; {} holds its last checkpoint", output.display())
         } else {
-            format!("the render was stopped and nothing was written; {} is as it was", output.display())
+            format!(
+                "the render was stopped and nothing was written; {} is as it was",
+                output.display()
+            )
         };
         return Err(Interrupted { kept }.into());
     };
@@ -369,7 +378,7 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
 }
 
 /// The film's window and layers from the flags, checked against the image.
-fn film_options(exr: &ExrArgs, settings: &RenderSettings, scene: &Scene) -> Result<FilmOptions<'static>> {
+pub(crate) fn film_options(exr: &ExrArgs, settings: &RenderSettings) -> Result<FilmOptions<'static>> {
     let spd = settings.pixel_sampling == crate::settings::PixelSampling::Corners;
     let mut aovs: Vec<Aov> = exr.aov.iter().flatten().copied().collect();
     aovs.sort();
@@ -403,7 +412,6 @@ fn film_options(exr: &ExrArgs, settings: &RenderSettings, scene: &Scene) -> Resu
             settings.height
         );
     }
-    let _ = scene;
     Ok(FilmOptions {
         window: exr.crop,
         layers: Layers {

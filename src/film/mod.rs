@@ -156,7 +156,9 @@ impl Layers {
 
     /// Whether the film needs the surface record of each sample.
     fn surface(&self) -> bool {
-        [Aov::Z, Aov::P, Aov::N, Aov::Ng, Aov::Albedo].iter().any(|a| self.has(*a))
+        [Aov::Z, Aov::P, Aov::N, Aov::Ng, Aov::Albedo]
+            .iter()
+            .any(|a| self.has(*a))
     }
     fn ids(&self) -> bool {
         self.cryptomatte || self.has(Aov::ObjectId) || self.has(Aov::MaterialId)
@@ -278,7 +280,10 @@ impl Accum {
                 let i = (y - a.y0) as usize * a.width() as usize + (x - a.x0) as usize;
                 let j = (y - b.y0) as usize * b.width() as usize + (x - b.x0) as usize;
                 let n = self.len;
-                for (s, v) in self.sums[i * n..(i + 1) * n].iter_mut().zip(&o.sums[j * n..(j + 1) * n]) {
+                for (s, v) in self.sums[i * n..(i + 1) * n]
+                    .iter_mut()
+                    .zip(&o.sums[j * n..(j + 1) * n])
+                {
                     *s += v;
                 }
                 if let (Some(dst), Some(src)) = (&mut self.ids, &o.ids) {
@@ -467,7 +472,10 @@ impl FilmSpec {
         want(Pass::Coverage, l.has(Aov::Coverage));
         want(Pass::ReflectXyz, l.has(Aov::Reflect));
         want(Pass::RefractXyz, l.has(Aov::Refract));
-        let mut spectral = l.spectral.as_ref().map(|b| (b.clone(), Vec::with_capacity(n * b.count)));
+        let mut spectral = l
+            .spectral
+            .as_ref()
+            .map(|b| (b.clone(), Vec::with_capacity(n * b.count)));
         for i in 0..n {
             let v = &acc.sums[i * o.len..(i + 1) * o.len];
             let inv = if v[0] != 0.0 { 1.0 / v[0] } else { 0.0 };
@@ -491,7 +499,11 @@ impl FilmSpec {
             };
             for (p, out) in &mut passes {
                 match p {
-                    Pass::Z => out.push(if hit_inv != 0.0 { (d[1] * hit_inv) as f32 } else { f32::INFINITY }),
+                    Pass::Z => out.push(if hit_inv != 0.0 {
+                        (d[1] * hit_inv) as f32
+                    } else {
+                        f32::INFINITY
+                    }),
                     Pass::P => out.extend(d[2..5].iter().map(|c| (c * hit_inv) as f32)),
                     Pass::N => out.extend(d[5..8].iter().map(|c| (c * hit_inv) as f32)),
                     Pass::Ng => out.extend(d[8..11].iter().map(|c| (c * hit_inv) as f32)),
@@ -514,9 +526,11 @@ impl FilmSpec {
             }
         }
         if let Some(ids) = &acc.ids {
-            for k in 0..2 {
-                film.ids[k] = (0..n)
-                    .map(|i| ranked(&ids[i][k], acc.sums[i * o.len]))
+            for (k, out) in film.ids.iter_mut().enumerate() {
+                *out = ids
+                    .iter()
+                    .enumerate()
+                    .map(|(i, id)| ranked(&id[k], acc.sums[i * o.len]))
                     .collect();
             }
             if !l.cryptomatte {

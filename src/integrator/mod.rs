@@ -114,7 +114,7 @@ impl Terms {
     }
 }
 
-/// What `shade_with` builds: a plain sum inside the recursion, or the terms kept
+/// What `shade` builds: a plain sum inside the recursion, or the terms kept
 /// apart at the camera's first hit. One shading function serves both, compiled once
 /// for each, so the recursion pays nothing for the passes.
 trait Radiance {
@@ -231,7 +231,10 @@ impl<'a> Integrator<'a> {
     /// The same integrator, its camera samples carrying the XYZ of K_S I_R and
     /// K_T I_T at the first hit (for the reflect and refract passes).
     pub fn with_terms(self, keep: bool) -> Integrator<'a> {
-        Integrator { keep_terms: keep, ..self }
+        Integrator {
+            keep_terms: keep,
+            ..self
+        }
     }
 
     /// The same integrator, abandoning every ray once `stop` turns true (the render
@@ -268,10 +271,14 @@ impl<'a> Integrator<'a> {
                 let side = self.interface(&hit, ray.d.dot(hit.ng) < 0.0, Media::AIR, wl);
                 // The terms are kept apart only when a pass needs them.
                 let (l, reflect, refract) = if self.keep_terms {
-                    let terms: Terms = self.shade_with(ray, &hit, side, 1, &beta, wl, Media::AIR, counts);
+                    let terms: Terms = self.shade(ray, &hit, side, 1, &beta, wl, Media::AIR, counts);
                     (terms.total(), wl.to_xyz(&terms.reflect), wl.to_xyz(&terms.refract))
                 } else {
-                    (self.shade(ray, &hit, side, 1, &beta, wl, Media::AIR, counts), [0.0; 3], [0.0; 3])
+                    (
+                        self.shade::<SampledSpectrum>(ray, &hit, side, 1, &beta, wl, Media::AIR, counts),
+                        [0.0; 3],
+                        [0.0; 3],
+                    )
                 };
                 let facing = if ray.d.dot(hit.ng) < 0.0 { 1.0 } else { -1.0 };
                 CameraSample {
@@ -339,8 +346,10 @@ impl<'a> Integrator<'a> {
                 }
                 side => {
                     return match att {
-                        None => self.shade(&ray, &hit, side, depth, beta, wl, media, counts),
-                        Some(a) => a * self.shade(&ray, &hit, side, depth, &(*beta * a), wl, media, counts),
+                        None => self.shade::<SampledSpectrum>(&ray, &hit, side, depth, beta, wl, media, counts),
+                        Some(a) => {
+                            a * self.shade::<SampledSpectrum>(&ray, &hit, side, depth, &(*beta * a), wl, media, counts)
+                        }
                     };
                 }
             }
@@ -355,26 +364,12 @@ impl<'a> Integrator<'a> {
         m > 0.0 && m >= self.cutoff
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn shade(
-        &self,
-        ray: &Ray,
-        hit: &SurfaceHit,
-        side: Side,
-        depth: u32,
-        beta: &SampledSpectrum,
-        wl: &Wavelengths,
-        media: Media,
-        counts: &mut RayCounts,
-    ) -> SampledSpectrum {
-        self.shade_with::<SampledSpectrum>(ray, hit, side, depth, beta, wl, media, counts)
-    }
-
-    /// The shading equation at one hit, in its three parts: the local terms
-    /// (emission, ambient, direct light), K_S I_R and K_T I_T.
+    /// The shading equation at one hit: its sum (`R` = a spectrum) inside the
+    /// recursion, or its three parts (`R` = [`Terms`]: the local terms, emission,
+    /// ambient and direct light, then K_S I_R and K_T I_T) at the camera's first hit.
     #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn shade_with<R: Radiance>(
+    fn shade<R: Radiance>(
         &self,
         ray: &Ray,
         hit: &SurfaceHit,

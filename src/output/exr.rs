@@ -63,8 +63,28 @@ impl ImageWriter for ExrWriter {
     }
 }
 
+/// The bytes of the EXR file for `film`, in memory (for the fuzzers and tests).
+pub fn exr_bytes(film: &Film, info: &ImageInfo) -> Result<Vec<u8>, OutputError> {
+    let image = exr_image(film, info)?;
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    compress(&image, Some(1), &mut bytes).map_err(|e| OutputError::Encode {
+        path: "(memory)".into(),
+        message: e.to_string(),
+    })?;
+    let mut bytes = bytes.into_inner();
+    sort_header_attributes(&mut bytes).map_err(|m| OutputError::Encode {
+        path: "(memory)".into(),
+        message: m.into(),
+    })?;
+    Ok(bytes)
+}
+
 /// Encode an image (on `threads` threads), sort its header and write it atomically.
-pub(super) fn encode_and_write<'img, L>(image: &'img Image<L>, threads: Option<usize>, out: &Path) -> Result<(), OutputError>
+pub(super) fn encode_and_write<'img, L>(
+    image: &'img Image<L>,
+    threads: Option<usize>,
+    out: &Path,
+) -> Result<(), OutputError>
 where
     L: exr::image::write::layers::WritableLayers<'img>,
 {
@@ -117,7 +137,10 @@ fn channels(film: &Film, info: &ImageInfo) -> Vec<Chan> {
         if film.ids[k].is_empty() {
             continue;
         }
-        let ids: Vec<f32> = names.iter().map(|n| cryptomatte::id_float(cryptomatte::hash(n))).collect();
+        let ids: Vec<f32> = names
+            .iter()
+            .map(|n| cryptomatte::id_float(cryptomatte::hash(n)))
+            .collect();
         for set in 0..cryptomatte::RANKS / 2 {
             for (c, ch) in ["R", "G", "B", "A"].iter().enumerate() {
                 let rank = set * 2 + c / 2;
@@ -216,7 +239,10 @@ fn metadata(other: &mut std::collections::HashMap<Text, AttributeValue>, film: &
     put("snell:mode", text(format!("{:?}", s.mode).to_lowercase().as_str()));
     put("snell:colourSpace", text(info.colour_space.key()));
     put("snell:adaptation", text(info.adapt.key()));
-    put("snell:dispersion", text(format!("{:?}", s.dispersion).to_lowercase().as_str()));
+    put(
+        "snell:dispersion",
+        text(format!("{:?}", s.dispersion).to_lowercase().as_str()),
+    );
     put(
         "snell:dispersionTolerance",
         AttributeValue::F32(s.dispersion_tolerance.to_degrees()),
@@ -226,7 +252,10 @@ fn metadata(other: &mut std::collections::HashMap<Text, AttributeValue>, film: &
         "snell:pixelSampling",
         text(format!("{:?}", s.pixel_sampling).to_lowercase().as_str()),
     );
-    put("snell:alpha", text(if info.alpha_is_coverage { "coverage" } else { "opaque" }));
+    put(
+        "snell:alpha",
+        text(if info.alpha_is_coverage { "coverage" } else { "opaque" }),
+    );
     put("colorInteropID", text(info.colour_space.interop_id()));
     put("fov", AttributeValue::F32(info.camera.fov_degrees));
     if let Some(t) = info.render_seconds {

@@ -8,10 +8,10 @@
 //! because each pixel of a crop was computed exactly as in the whole render.
 
 use super::OutputError;
-use std::result::Result;
 use exr::meta::attribute::{AttributeValue, Text};
 use exr::prelude::*;
 use std::path::{Path, PathBuf};
+use std::result::Result;
 
 /// Attributes that may differ between the crops of one render.
 const PER_CROP: [&str; 2] = ["snell:renderSeconds", "snell:checkpoint"];
@@ -32,8 +32,15 @@ pub enum MergeError {
     Checkpoint { path: PathBuf, progress: String },
     #[error("{} and {} overlap: both hold pixel ({x}, {y})", a.display(), b.display())]
     Overlap { a: PathBuf, b: PathBuf, x: i64, y: i64 },
-    #[error("the crops leave pixels of the {width}x{height} image uncovered, the first at ({x}, {y}); a crop is missing")]
-    Gap { width: usize, height: usize, x: i64, y: i64 },
+    #[error(
+        "the crops leave pixels of the {width}x{height} image uncovered, the first at ({x}, {y}); a crop is missing"
+    )]
+    Gap {
+        width: usize,
+        height: usize,
+        x: i64,
+        y: i64,
+    },
     #[error("{}: its data window {window} reaches outside the display window", path.display())]
     Outside { path: PathBuf, window: String },
     #[error("give at least one crop to merge")]
@@ -45,12 +52,11 @@ pub enum MergeError {
 type AnyImage = Image<Layer<AnyChannels<FlatSamples>>>;
 
 fn read(path: &Path) -> Result<AnyImage, MergeError> {
-    let bytes = crate::input::read_bytes(path, crate::input::MAX_EXR_BYTES, "an EXR crop").map_err(|e| {
-        MergeError::Read {
+    let bytes =
+        crate::input::read_bytes(path, crate::input::MAX_EXR_BYTES, "an EXR crop").map_err(|e| MergeError::Read {
             path: path.to_owned(),
             message: e.to_string(),
-        }
-    })?;
+        })?;
     exr::prelude::read()
         .no_deep_data()
         .largest_resolution_level()
@@ -87,7 +93,17 @@ fn fixed_attributes(img: &AnyImage) -> Vec<(String, String)> {
         .channel_data
         .list
         .iter()
-        .map(|c| format!("{}:{}", c.name, match c.sample_data { FlatSamples::F16(_) => "half", FlatSamples::F32(_) => "float", FlatSamples::U32(_) => "uint" }))
+        .map(|c| {
+            format!(
+                "{}:{}",
+                c.name,
+                match c.sample_data {
+                    FlatSamples::F16(_) => "half",
+                    FlatSamples::F32(_) => "float",
+                    FlatSamples::U32(_) => "uint",
+                }
+            )
+        })
         .collect();
     v.push(("channels".into(), channels.join(", ")));
     v.sort();
@@ -125,7 +141,10 @@ pub fn merge(crops: &[PathBuf], out: &Path, threads: Option<usize>) -> Result<()
     for (k, img) in images.iter().enumerate() {
         let pos = img.layer_data.attributes.layer_position;
         let size = img.layer_data.size;
-        let (x0, y0) = (pos.x() as i64 - display.position.x() as i64, pos.y() as i64 - display.position.y() as i64);
+        let (x0, y0) = (
+            pos.x() as i64 - display.position.x() as i64,
+            pos.y() as i64 - display.position.y() as i64,
+        );
         if x0 < 0 || y0 < 0 || x0 as usize + size.width() > width || y0 as usize + size.height() > height {
             return Err(MergeError::Outside {
                 path: crops[k].clone(),
@@ -188,14 +207,18 @@ pub fn merge(crops: &[PathBuf], out: &Path, threads: Option<usize>) -> Result<()
     // The render time of the whole is the sum of the crops' times.
     let seconds: Option<f32> = images
         .iter()
-        .map(|i| match i.layer_data.attributes.other.get(&Text::from("snell:renderSeconds")) {
-            Some(AttributeValue::F32(s)) => Some(*s),
-            _ => None,
-        })
+        .map(
+            |i| match i.layer_data.attributes.other.get(&Text::from("snell:renderSeconds")) {
+                Some(AttributeValue::F32(s)) => Some(*s),
+                _ => None,
+            },
+        )
         .sum();
     attrs.other.remove(&Text::from("snell:renderSeconds"));
     if let Some(s) = seconds {
-        attrs.other.insert(Text::from("snell:renderSeconds"), AttributeValue::F32(s));
+        attrs
+            .other
+            .insert(Text::from("snell:renderSeconds"), AttributeValue::F32(s));
     }
     let layer = Layer::new((width, height), attrs, template.encoding, AnyChannels { list });
     let mut image = Image::from_layer(layer);
@@ -242,10 +265,18 @@ fn first_difference(a: &[(String, String)], b: &[(String, String)]) -> (String, 
     for (x, y) in a.iter().zip(b) {
         if x != y {
             if x.0 != y.0 {
-                return (format!("the attribute {} / {}", x.0, y.0), "present".into(), "absent".into());
+                return (
+                    format!("the attribute {} / {}", x.0, y.0),
+                    "present".into(),
+                    "absent".into(),
+                );
             }
             return (x.0.clone(), short(&x.1), short(&y.1));
         }
     }
-    ("the number of attributes".into(), a.len().to_string(), b.len().to_string())
+    (
+        "the number of attributes".into(),
+        a.len().to_string(),
+        b.len().to_string(),
+    )
 }

@@ -8,7 +8,7 @@ mod json;
 pub mod merge;
 mod png;
 
-pub use self::exr::{Codec, ExrWriter, read_exr_rgba};
+pub use self::exr::{Codec, ExrWriter, exr_bytes, read_exr_rgba};
 pub use self::json::FilmJsonWriter;
 pub use self::png::PngWriter;
 

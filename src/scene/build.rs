@@ -87,7 +87,12 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
     let mut objects = Vec::new();
     for (i, def) in file.shapes.iter().enumerate() {
         geometry.begin_object();
-        objects.push(def.get_ref().name.clone().unwrap_or_else(|| def.get_ref().kind.default_name(i)));
+        objects.push(
+            def.get_ref()
+                .name
+                .clone()
+                .unwrap_or_else(|| def.get_ref().kind.default_name(i)),
+        );
         let first = geometry.prims.len();
         shape(&ctx, def, &names, &mut geometry)?;
         geometry

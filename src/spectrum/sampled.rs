@@ -354,8 +354,8 @@ fn importance_lattice(n: usize, q: usize, density: &WavelengthDensity) -> Wavele
     }
     let norm = 1.0 / (n as f64 * cie_y_integral());
     let mut w = Wavelengths::new(&lambdas[..n], |i, l| cmf_at(l).map(|c| (c * norm / pdfs[i]) as f32));
-    for i in 0..n {
-        w.lane_weight[i] = (1.0 / (n as f64 * pdfs[i])) as f32;
+    for (lane, pdf) in w.lane_weight.iter_mut().zip(&pdfs[..n]) {
+        *lane = (1.0 / (n as f64 * pdf)) as f32;
     }
     w
 }

@@ -33,7 +33,9 @@ fn main() {
     };
     let settings = RenderSettings::for_scene(&options, &scene).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    println!("| layers | pixel type | compression | blocks | size (MB) | write (ms) | write / render | max rel. error | mean ΔE2000 |");
+    println!(
+        "| layers | pixel type | compression | blocks | size (MB) | write (ms) | write / render | max rel. error | mean ΔE2000 |"
+    );
     println!("|---|---|---|---|---:|---:|---:|---:|---:|");
     for (label, layers) in [
         ("RGBA", Layers::default()),
@@ -64,9 +66,16 @@ fn main() {
         let configs: Vec<(bool, Codec, Option<u32>)> = [false, true]
             .into_iter()
             .flat_map(|half| {
-                [Codec::None, Codec::Rle, Codec::Zips, Codec::Zip, Codec::Piz, Codec::Pxr24]
-                    .into_iter()
-                    .map(move |c| (half, c, None))
+                [
+                    Codec::None,
+                    Codec::Rle,
+                    Codec::Zips,
+                    Codec::Zip,
+                    Codec::Piz,
+                    Codec::Pxr24,
+                ]
+                .into_iter()
+                .map(move |c| (half, c, None))
             })
             .chain([(false, Codec::Zip, Some(64)), (true, Codec::Zip, Some(64))])
             .collect();
