@@ -12,6 +12,7 @@ pub mod accel;
 pub mod budget;
 pub mod cli;
 pub mod colour;
+pub mod farm;
 pub mod film;
 pub mod fuzzing;
 pub mod generate;

@@ -354,3 +354,33 @@ fn render_corners(
     let film = Film::beauty(settings.width, settings.height, xyz, coverage);
     Some(total.into_rendered(film, &integrator, spectral_time, start))
 }
+
+/// The work of each row of a render, as counted by its rays' node visits and
+/// primitive tests (the traversal, which dominates the time): a deterministic cost
+/// estimate, from a render as cheap as `settings` make it.
+pub fn row_costs(scene: &Scene, settings: &RenderSettings) -> Vec<u64> {
+    let spec = film_spec(scene, settings, &FilmOptions::default());
+    let integrator = Integrator::new(scene, settings);
+    let maker = SampleMaker {
+        integrator: &integrator,
+        camera: scene.camera.with_resolution(settings.width, settings.height),
+        settings,
+        spec: &spec,
+        strata: strata(settings.spp),
+        transparent_background: false,
+    };
+    (0..settings.height)
+        .into_par_iter()
+        .map(|y| {
+            let mut tally = Tally::default();
+            let mut sample = spec.empty_sample();
+            for x in 0..settings.width {
+                for s in 0..settings.spp {
+                    maker.sample(x, y, s, &mut tally, &mut sample);
+                }
+            }
+            let c = tally.counts;
+            c.node_visits + c.prim_tests + c.total()
+        })
+        .collect()
+}

@@ -6,6 +6,7 @@ mod colour; // unclamped RGB emitters and absorption, the scene wavelength densi
 mod common; // shared helpers: scenes from text, renders, the CLI binary, an icosphere
 mod dispersion; // Abbe form, F/C lines, prism deviation, slab energy, TIR in a packet, adaptive convergence, media, Beer–Lambert
 mod docs; // every TOML snippet in docs/scene-format.md parses
+mod farm; // tile plans; renders on a private single-node Slurm merged bit-identical, a cancelled tile resumed, a broken tile refused
 mod fuzz_replay; // every fuzz corpus input and past crash through snell::fuzzing, no panic
 mod nff; // NFF entities and errors, cones, concave polygons, exact SPD statistics, the SPD scenes
 mod optics;

@@ -3,12 +3,14 @@
 
 mod colour;
 mod convert;
+mod farm;
 mod generate;
 mod merge;
 mod render;
 
 pub use colour::ColourArgs;
 pub use convert::PovArgs;
+pub use farm::FarmArgs;
 pub use generate::GenerateArgs;
 pub use merge::MergeArgs;
 pub use render::RenderArgs;
@@ -40,6 +42,8 @@ pub enum Command {
     Pov(PovArgs),
     /// Join the crops of one render (`render --crop`) into the whole EXR, losslessly.
     Merge(MergeArgs),
+    /// Render one frame as tiles on a Slurm cluster, and merge them (docs/farm.md).
+    Farm(FarmArgs),
     /// Write a procedural NFF scene (a sphereflake or a Sierpinski tetrahedron).
     Generate(GenerateArgs),
 }
@@ -81,6 +85,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Pov(args)) => convert::run(&args),
         Some(Command::Generate(args)) => generate::run(&args),
         Some(Command::Merge(args)) => merge::run(&args),
+        Some(Command::Farm(args)) => farm::run(&args),
         None => {
             let args = RenderArgs {
                 scene: PathBuf::from("<built-in room scene>"),
