@@ -44,6 +44,15 @@ struct Cluster {
     daemons: Vec<Child>,
 }
 
+/// A program on PATH, or in /usr/sbin where the daemons live (not always on a user's PATH).
+fn which(tool: &str) -> Option<PathBuf> {
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    std::env::split_paths(&path)
+        .chain([PathBuf::from("/usr/sbin"), PathBuf::from("/sbin")])
+        .map(|d| d.join(tool))
+        .find(|p| p.is_file())
+}
+
 fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
 }
@@ -52,10 +61,7 @@ impl Cluster {
     /// Start munged, slurmctld and slurmd; Err says why not.
     fn start() -> Result<Cluster, String> {
         for tool in ["munged", "slurmctld", "slurmd", "sbatch", "squeue", "scancel", "sinfo"] {
-            let found = std::env::var_os("PATH")
-                .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(tool).is_file()))
-                || Path::new("/usr/sbin").join(tool).is_file();
-            if !found {
+            if which(tool).is_none() {
                 return Err(format!("{tool} is not installed (Debian: apt-get install slurm-wlm munge)"));
             }
         }
@@ -113,7 +119,7 @@ impl Cluster {
                 .map_err(|e| format!("{cmd:?}: {e}"))
         };
         cluster.daemons.push(spawn(
-            Command::new("munged")
+            Command::new(which("munged").unwrap())
                 .args(["-F", "-f"])
                 .arg(format!("--socket={}", socket.display()))
                 .arg(format!("--key-file={}", key.display()))
@@ -124,10 +130,10 @@ impl Cluster {
         std::thread::sleep(Duration::from_millis(300));
         cluster
             .daemons
-            .push(spawn(Command::new("slurmctld").args(["-D", "-i", "-f"]).arg(&conf))?);
+            .push(spawn(Command::new(which("slurmctld").unwrap()).args(["-D", "-i", "-f"]).arg(&conf))?);
         std::thread::sleep(Duration::from_millis(500));
         cluster.daemons.push(spawn(
-            Command::new("slurmd").args(["-D", "-N", "localhost", "-f"]).arg(&conf),
+            Command::new(which("slurmd").unwrap()).args(["-D", "-N", "localhost", "-f"]).arg(&conf),
         )?);
         // Wait for the node to be idle
         let start = Instant::now();

@@ -3,12 +3,23 @@
 # tests that check colour against colour-science and files against OpenEXR.
 # It sets up what the reference tests need by itself, once: a Python venv in
 # target/reference-venv from tests/reference/requirements.txt, and
-# Debian's exrheader, oiiotool and blender when they are missing and this shell may
-# install them.
+# Debian's exrheader, oiiotool and blender (and slurm-wlm and munge for the farm
+# tests) when they are missing and this shell may install them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 fail() { echo "tests/run.sh: error: $*" >&2; exit 1; }
+
+# Slurm and munge, for the farm tests (tests/farm.rs starts a private single-node
+# cluster; without them, or where it cannot start, those tests say SKIPPED).
+if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    apt-get update -qq >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends slurm-wlm munge >/dev/null \
+      || echo "tests/run.sh: warning: apt-get could not install slurm-wlm and munge; the farm tests will be skipped" >&2
+  else
+    echo "tests/run.sh: warning: slurm-wlm and munge are missing and cannot be installed here; the farm tests will be skipped" >&2
+  fi
+fi
 
 echo "== cargo tests"
 cargo test --locked
