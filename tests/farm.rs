@@ -239,11 +239,22 @@ fn farm_renders_on_slurm_merge_bit_identical_and_resume_after_a_cancel() {
         let mut args = vec!["farm", "submit", scene, "-o", out.to_str().unwrap(), "--tiles", tiles];
         args.extend(["--split", split, "--cpus-per-task", "1"]);
         args.extend(flags);
+        let submitted = Instant::now();
         let o = cluster.snell(&args, w);
         assert!(o.status.success(), "submit: {}", stderr(&o));
         assert!(stdout(&o).contains("submitted"), "{}", stdout(&o));
         assert!(
-            cluster.wait(180, || out.is_file() && cluster.queue_empty()),
+            cluster.wait(180, || out.is_file()),
+            "the farm render of {tiles} tiles did not finish; status:\n{}",
+            stdout(&cluster.snell(&["farm", "status", out.to_str().unwrap()], w))
+        );
+        // For docs/farm.md's cost model (printed, not checked: timings are noisy)
+        eprintln!(
+            "farm: {tiles} tiles of 96 x 64 at spp 2 merged {:.1} s after `farm submit` began",
+            submitted.elapsed().as_secs_f64()
+        );
+        assert!(
+            cluster.wait(60, || cluster.queue_empty()),
             "the farm render of {tiles} tiles did not finish; status:\n{}",
             stdout(&cluster.snell(&["farm", "status", out.to_str().unwrap()], w))
         );

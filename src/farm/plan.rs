@@ -106,10 +106,10 @@ impl Plan {
     }
 }
 
-/// The settings of the cost pre-pass: the render at about 1/8 of its size (at least
-/// 8 rows), one sample per pixel.
+/// The settings of the cost pre-pass: the render at a quarter of its size (at least
+/// 16 rows), one sample per pixel: for a 4K frame at spp 256, 1/4096 of its samples.
 pub fn prepass_settings(settings: &RenderSettings, scene: &Scene) -> Option<RenderSettings> {
-    let scale = (settings.height as f64 / 8.0).max(8.0).min(settings.height as f64) / settings.height as f64;
+    let scale = (settings.height as f64 / 4.0).max(16.0).min(settings.height as f64) / settings.height as f64;
     let options = RenderOptions {
         width: Some(((settings.width as f64 * scale).round() as u32).max(1)),
         height: Some(((settings.height as f64 * scale).round() as u32).max(1)),
