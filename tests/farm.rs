@@ -314,3 +314,21 @@ fn farm_renders_on_slurm_merge_bit_identical_and_resume_after_a_cancel() {
     assert_eq!(m.status.code(), Some(2));
     assert!(stderr(&m).contains("tile 2:") && stderr(&m).contains("logs/tile-2.log"), "{}", stderr(&m));
 }
+
+/// Without sbatch, submit fails, says why, and leaves no farm folder behind.
+#[test]
+fn a_submit_that_reaches_no_slurm_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("f.exr");
+    let o = Command::new(snell_bin())
+        .args(["farm", "submit", data_dir().join("scenes/room.toml").to_str().unwrap()])
+        .args(["-o", out.to_str().unwrap(), "--tiles", "2", "--width", "16", "--height", "8"])
+        .env("PATH", dir.path()) // no sbatch here
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot run sbatch") && err.contains("nothing was submitted"), "{err}");
+    assert!(!snell::farm::Plan::folder_of(&out).exists(), "the farm folder was left behind");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}

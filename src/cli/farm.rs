@@ -217,7 +217,18 @@ fn submit(a: &SubmitArgs) -> Result<()> {
     )?;
     plan.save()?;
     let all: Vec<usize> = (0..plan.tiles.len()).collect();
-    submit_jobs(&mut plan, &all, &[], &a.slurm)?;
+    if let Err(e) = submit_jobs(&mut plan, &all, &[], &a.slurm) {
+        if plan.jobs.is_empty() {
+            // Nothing reached Slurm: leave nothing behind, so the same command can run again.
+            let _ = std::fs::remove_dir_all(&folder);
+            return Err(e.context(format!("nothing was submitted, and {} was removed", folder.display())));
+        }
+        return Err(e.context(format!(
+            "the tiles were submitted (job {}) but not the merge: run `snell farm resume {}`",
+            plan.jobs[0].id,
+            output.display()
+        )));
+    }
     Ok(())
 }
 
