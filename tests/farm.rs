@@ -13,7 +13,9 @@ use std::time::{Duration, Instant};
 #[test]
 fn strips_tile_the_frame_and_balance_the_cost() {
     // Expensive rows in the middle, as a glass object gives
-    let costs: Vec<f64> = (0..100).map(|y| if (40..50).contains(&y) { 30.0 } else { 1.0 }).collect();
+    let costs: Vec<f64> = (0..100)
+        .map(|y| if (40..50).contains(&y) { 30.0 } else { 1.0 })
+        .collect();
     let total: f64 = costs.iter().sum();
     for n in [1, 2, 3, 7, 16, 100, 250] {
         let tiles = plan_strips(&costs, 64, n);
@@ -54,7 +56,11 @@ fn which(tool: &str) -> Option<PathBuf> {
 }
 
 fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
 }
 
 impl Cluster {
@@ -62,7 +68,9 @@ impl Cluster {
     fn start() -> Result<Cluster, String> {
         for tool in ["munged", "slurmctld", "slurmd", "sbatch", "squeue", "scancel", "sinfo"] {
             if which(tool).is_none() {
-                return Err(format!("{tool} is not installed (Debian: apt-get install slurm-wlm munge)"));
+                return Err(format!(
+                    "{tool} is not installed (Debian: apt-get install slurm-wlm munge)"
+                ));
             }
         }
         let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
@@ -128,12 +136,16 @@ impl Cluster {
                 .arg(format!("--seed-file={}", d.join("munge/munged.seed").display())),
         )?);
         std::thread::sleep(Duration::from_millis(300));
-        cluster
-            .daemons
-            .push(spawn(Command::new(which("slurmctld").unwrap()).args(["-D", "-i", "-f"]).arg(&conf))?);
+        cluster.daemons.push(spawn(
+            Command::new(which("slurmctld").unwrap())
+                .args(["-D", "-i", "-f"])
+                .arg(&conf),
+        )?);
         std::thread::sleep(Duration::from_millis(500));
         cluster.daemons.push(spawn(
-            Command::new(which("slurmd").unwrap()).args(["-D", "-N", "localhost", "-f"]).arg(&conf),
+            Command::new(which("slurmd").unwrap())
+                .args(["-D", "-N", "localhost", "-f"])
+                .arg(&conf),
         )?);
         // Wait for the node to be idle
         let start = Instant::now();
@@ -223,7 +235,17 @@ fn farm_renders_on_slurm_merge_bit_identical_and_resume_after_a_cancel() {
     let w = work.path();
     let scene = data_dir().join("scenes/prism.toml");
     let scene = scene.to_str().unwrap();
-    let flags = ["--width", "96", "--height", "64", "--spp", "2", "--aov", "Z,N,objectId", "--cryptomatte"];
+    let flags = [
+        "--width",
+        "96",
+        "--height",
+        "64",
+        "--spp",
+        "2",
+        "--aov",
+        "Z,N,objectId",
+        "--cryptomatte",
+    ];
 
     // The reference: one process
     let whole = w.join("whole.exr");
@@ -258,15 +280,41 @@ fn farm_renders_on_slurm_merge_bit_identical_and_resume_after_a_cancel() {
             "the farm render of {tiles} tiles did not finish; status:\n{}",
             stdout(&cluster.snell(&["farm", "status", out.to_str().unwrap()], w))
         );
-        assert!(std::fs::read(&out).unwrap() == reference, "{tiles} tiles: the merge differs from the whole render");
+        assert!(
+            std::fs::read(&out).unwrap() == reference,
+            "{tiles} tiles: the merge differs from the whole render"
+        );
         let st = stdout(&cluster.snell(&["farm", "status", out.to_str().unwrap()], w));
-        assert!(st.contains(&format!("{tiles} tiles: {tiles} done")) && st.contains("merged:"), "{st}");
+        assert!(
+            st.contains(&format!("{tiles} tiles: {tiles} done")) && st.contains("merged:"),
+            "{st}"
+        );
     }
 
     // A cancelled tile: the merge cannot run; resume renders just that tile, same bits
     let out = w.join("cancel.exr");
-    let slow = ["--width", "96", "--height", "64", "--spp", "64", "--aov", "Z,N,objectId", "--cryptomatte"];
-    let mut args = vec!["farm", "submit", scene, "-o", out.to_str().unwrap(), "--tiles", "3", "--cpus-per-task", "1"];
+    let slow = [
+        "--width",
+        "96",
+        "--height",
+        "64",
+        "--spp",
+        "64",
+        "--aov",
+        "Z,N,objectId",
+        "--cryptomatte",
+    ];
+    let mut args = vec![
+        "farm",
+        "submit",
+        scene,
+        "-o",
+        out.to_str().unwrap(),
+        "--tiles",
+        "3",
+        "--cpus-per-task",
+        "1",
+    ];
     args.extend(slow);
     let o = cluster.snell(&args, w);
     assert!(o.status.success(), "submit: {}", stderr(&o));
@@ -288,31 +336,48 @@ fn farm_renders_on_slurm_merge_bit_identical_and_resume_after_a_cancel() {
         "tile 1 never ran"
     );
     let _ = cluster.command("scancel").arg(&task).output();
-    assert!(cluster.wait(180, || cluster.queue_empty()), "the other jobs did not end");
+    assert!(
+        cluster.wait(180, || cluster.queue_empty()),
+        "the other jobs did not end"
+    );
     assert!(!out.exists(), "no merge after a cancelled tile");
     let st = stdout(&cluster.snell(&["farm", "status", out.to_str().unwrap()], w));
     assert!(st.contains("failed") && st.contains("tile-1.log"), "{st}");
     // The merge, run by hand, refuses and names the tile and its log.
     let m = cluster.snell(&["farm", "merge", out.to_str().unwrap()], w);
     assert_eq!(m.status.code(), Some(2), "{}", stderr(&m));
-    assert!(stderr(&m).contains("tile 1 (rows") && stderr(&m).contains("logs/tile-1.log"), "{}", stderr(&m));
+    assert!(
+        stderr(&m).contains("tile 1 (rows") && stderr(&m).contains("logs/tile-1.log"),
+        "{}",
+        stderr(&m)
+    );
     let o = cluster.snell(&["farm", "resume", out.to_str().unwrap()], w);
     assert!(o.status.success(), "resume: {}", stderr(&o));
     assert!(stdout(&o).contains("submitted 1 tiles"), "{}", stdout(&o));
-    assert!(cluster.wait(240, || out.is_file() && cluster.queue_empty()), "resume did not finish");
+    assert!(
+        cluster.wait(240, || out.is_file() && cluster.queue_empty()),
+        "resume did not finish"
+    );
     // Same bits as one process rendering the same flags
     let whole = w.join("whole-slow.exr");
     let mut args = vec!["render", scene, "-o", whole.to_str().unwrap(), "-q"];
     args.extend(slow);
     assert!(cluster.snell(&args, w).status.success());
-    assert!(std::fs::read(&out).unwrap() == std::fs::read(&whole).unwrap(), "resumed frame differs");
+    assert!(
+        std::fs::read(&out).unwrap() == std::fs::read(&whole).unwrap(),
+        "resumed frame differs"
+    );
 
     // A tile whose image is broken: the merge refuses, naming the tile and its log.
     let plan = snell::farm::Plan::load(&out).unwrap();
     std::fs::write(plan.tile_path(2), "not an image").unwrap();
     let m = cluster.snell(&["farm", "merge", out.to_str().unwrap()], w);
     assert_eq!(m.status.code(), Some(2));
-    assert!(stderr(&m).contains("tile 2:") && stderr(&m).contains("logs/tile-2.log"), "{}", stderr(&m));
+    assert!(
+        stderr(&m).contains("tile 2:") && stderr(&m).contains("logs/tile-2.log"),
+        "{}",
+        stderr(&m)
+    );
 }
 
 /// Without sbatch, submit fails, says why, and leaves no farm folder behind.
@@ -322,13 +387,28 @@ fn a_submit_that_reaches_no_slurm_leaves_nothing() {
     let out = dir.path().join("f.exr");
     let o = Command::new(snell_bin())
         .args(["farm", "submit", data_dir().join("scenes/room.toml").to_str().unwrap()])
-        .args(["-o", out.to_str().unwrap(), "--tiles", "2", "--width", "16", "--height", "8"])
+        .args([
+            "-o",
+            out.to_str().unwrap(),
+            "--tiles",
+            "2",
+            "--width",
+            "16",
+            "--height",
+            "8",
+        ])
         .env("PATH", dir.path()) // no sbatch here
         .output()
         .unwrap();
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("cannot run sbatch") && err.contains("nothing was submitted"), "{err}");
-    assert!(!snell::farm::Plan::folder_of(&out).exists(), "the farm folder was left behind");
+    assert!(
+        err.contains("cannot run sbatch") && err.contains("nothing was submitted"),
+        "{err}"
+    );
+    assert!(
+        !snell::farm::Plan::folder_of(&out).exists(),
+        "the farm folder was left behind"
+    );
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }

@@ -166,7 +166,13 @@ fn submit(a: &SubmitArgs) -> Result<()> {
         bail!("--spd renders cannot be split into tiles (the SPD averages pixel corners); render them whole");
     }
     super::render::film_options(&render.exr, &settings)?;
-    check_outputs(&[Target { flag: "-o", path: &output }], &scene.inputs)?;
+    check_outputs(
+        &[Target {
+            flag: "-o",
+            path: &output,
+        }],
+        &scene.inputs,
+    )?;
     let folder = Plan::folder_of(&output);
     if Plan::path(&folder).exists() {
         bail!(
@@ -291,9 +297,10 @@ fn tile_states(plan: &Plan) -> Result<(BTreeMap<usize, String>, Vec<(String, Str
         let i = t.index;
         let state = if plan.tile_path(i).is_file() {
             "done".to_string()
-        } else if let Some((_, _, s)) = queue.iter().find(|(job, task, _)| {
-            *task == Some(i) && plan.jobs.iter().any(|j| j.kind == "tiles" && &j.id == job)
-        }) {
+        } else if let Some((_, _, s)) = queue
+            .iter()
+            .find(|(job, task, _)| *task == Some(i) && plan.jobs.iter().any(|j| j.kind == "tiles" && &j.id == job))
+        {
             s.to_lowercase()
         } else if plan.jobs.iter().any(|j| j.kind == "tiles" && j.tiles.contains(&i)) {
             "failed".to_string()
@@ -368,13 +375,22 @@ fn resume(a: &ResumeArgs) -> Result<()> {
     let queued_arrays: Vec<String> = plan
         .jobs
         .iter()
-        .filter(|j| j.kind == "tiles" && j.tiles.iter().any(|t| !["done", "failed", "not submitted"].contains(&states[t].as_str())))
+        .filter(|j| {
+            j.kind == "tiles"
+                && j.tiles
+                    .iter()
+                    .any(|t| !["done", "failed", "not submitted"].contains(&states[t].as_str()))
+        })
         .map(|j| j.id.clone())
         .collect();
     if missing.is_empty() {
         // Every tile is done or running: only the merge is missing.
         let folder = plan.folder();
-        let mut dependency = queued_arrays.iter().map(|j| format!("afterany:{j}")).collect::<Vec<_>>().join(",");
+        let mut dependency = queued_arrays
+            .iter()
+            .map(|j| format!("afterany:{j}"))
+            .collect::<Vec<_>>()
+            .join(",");
         let mut extra = vec![
             "--job-name=snell-merge".to_string(),
             format!("--output={}/merge-%j.log", folder.join("logs").display()),
@@ -447,7 +463,9 @@ fn tile(a: &TileArgs) -> Result<()> {
     let mut flags = plan.render_args.clone();
     // Render on the CPUs Slurm gave the task, unless the flags say otherwise.
     if !flags.iter().any(|f| f == "--threads" || f.starts_with("--threads="))
-        && let Some(n) = std::env::var("SLURM_CPUS_PER_TASK").ok().filter(|n| n.parse::<u32>().is_ok())
+        && let Some(n) = std::env::var("SLURM_CPUS_PER_TASK")
+            .ok()
+            .filter(|n| n.parse::<u32>().is_ok())
     {
         flags.push(format!("--threads={n}"));
     }

@@ -43,8 +43,14 @@ fn tile_times(scene: &Scene, settings: &RenderSettings, tiles: &[Tile]) -> Vec<f
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes");
-    let scenes: &[&str] = if quick { &["prism.toml"] } else { &["prism.toml", "room.toml", "gem.toml"] };
-    println!("| scene | tiles | pre-pass (s) | equal: slowest tile (s) | balanced: slowest tile (s) | mean tile (s) | gain | samples/s, 1 thread |");
+    let scenes: &[&str] = if quick {
+        &["prism.toml"]
+    } else {
+        &["prism.toml", "room.toml", "gem.toml"]
+    };
+    println!(
+        "| scene | tiles | pre-pass (s) | equal: slowest tile (s) | balanced: slowest tile (s) | mean tile (s) | gain | samples/s, 1 thread |"
+    );
     println!("|---|---:|---:|---:|---:|---:|---:|---:|");
     for name in scenes {
         let path = data.join(name);
@@ -94,11 +100,23 @@ fn main() {
         let t = Instant::now();
         let ok = Command::new(&snell)
             .args(["render", path.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"])
-            .args(["--width", "3840", "--height", "2160", "--spp", "1", "--crop", "0,1000,3840,1001"])
+            .args([
+                "--width",
+                "3840",
+                "--height",
+                "2160",
+                "--spp",
+                "1",
+                "--crop",
+                "0,1000,3840,1001",
+            ])
             .status()
             .is_ok_and(|s| s.success());
         if ok {
-            println!("| {name}: a one-row tile of a 4K frame, whole process | {:.3} |", t.elapsed().as_secs_f64());
+            println!(
+                "| {name}: a one-row tile of a 4K frame, whole process | {:.3} |",
+                t.elapsed().as_secs_f64()
+            );
         }
     }
     // The merge's throughput: 8 strips of a 1920 × 1080 frame with every pass and Cryptomatte.
@@ -109,7 +127,17 @@ fn main() {
         let crop = format!("0,{},1920,{}", k * 135, (k + 1) * 135);
         let ok = Command::new(&snell)
             .args(["render", room.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"])
-            .args(["--width", "1920", "--height", "1080", "--spp", "1", "--aov", "all", "--cryptomatte"])
+            .args([
+                "--width",
+                "1920",
+                "--height",
+                "1080",
+                "--spp",
+                "1",
+                "--aov",
+                "all",
+                "--cryptomatte",
+            ])
             .args(["--crop", &crop])
             .status()
             .is_ok_and(|s| s.success());
