@@ -287,9 +287,15 @@ fn submit_jobs(plan: &mut Plan, tiles: &[usize], also_wait: &[String], slurm: &S
     ))
 }
 
+/// Each tile's state, by index, and the merge jobs still queued with theirs.
+struct States {
+    tiles: BTreeMap<usize, String>,
+    merges: Vec<(String, String)>,
+}
+
 /// Each tile's state: done (its image exists), a Slurm state while queued, failed
 /// (submitted, gone, no image) or not submitted.
-fn tile_states(plan: &Plan) -> Result<(BTreeMap<usize, String>, Vec<(String, String)>)> {
+fn tile_states(plan: &Plan) -> Result<States> {
     let ids: Vec<String> = plan.jobs.iter().map(|j| j.id.clone()).collect();
     let queue = squeue(&ids)?;
     let mut states = BTreeMap::new();
@@ -320,12 +326,12 @@ fn tile_states(plan: &Plan) -> Result<(BTreeMap<usize, String>, Vec<(String, Str
                 .map(|(_, _, s)| (j.id.clone(), s.to_lowercase()))
         })
         .collect();
-    Ok((states, merges))
+    Ok(States { tiles: states, merges })
 }
 
 fn status(output: &Path) -> Result<()> {
     let plan = Plan::load(&absolute(output)?).map_err(anyhow::Error::msg)?;
-    let (states, merges) = tile_states(&plan)?;
+    let States { tiles: states, merges } = tile_states(&plan)?;
     let mut text = String::new();
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
     for t in &plan.tiles {
@@ -358,16 +364,14 @@ fn status(output: &Path) -> Result<()> {
 
 fn resume(a: &ResumeArgs) -> Result<()> {
     let mut plan = Plan::load(&absolute(&a.output)?).map_err(anyhow::Error::msg)?;
-    let (states, merges) = tile_states(&plan)?;
+    let States { tiles: states, merges } = tile_states(&plan)?;
     let missing: Vec<usize> = states
         .iter()
         .filter(|(_, s)| *s == "failed" || *s == "not submitted")
         .map(|(i, _)| *i)
         .collect();
-    if missing.is_empty() {
-        if !merges.is_empty() || plan.output.is_file() {
-            return super::print_stdout("nothing to resume: every tile is done or queued, and so is the merge\n");
-        }
+    if missing.is_empty() && (!merges.is_empty() || plan.output.is_file()) {
+        return super::print_stdout("nothing to resume: every tile is done or queued, and so is the merge\n");
     }
     // A merge still waiting on the old array would never run (afterok on a failed
     // task): cancel it; the new merge waits for the old arrays' queued tasks too.
@@ -408,10 +412,7 @@ fn resume(a: &ResumeArgs) -> Result<()> {
         plan.save()?;
         return super::print_stdout(&format!("submitted the merge as job {merge}\n"));
     }
-    for i in &missing {
-        // A failed attempt's log is kept; the retry appends to it.
-        let _ = i;
-    }
+    // A failed attempt's log is kept; the retry appends to it (--open-mode=append).
     submit_jobs(&mut plan, &missing, &queued_arrays, &a.slurm)
 }
 
