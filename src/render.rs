@@ -1,8 +1,10 @@
-//! Rendering: camera samples over the image, in parallel over rows with rayon.
+//! Rendering: camera samples over the image (or a crop of it), in bands of rows,
+//! each row in parallel with rayon into a buffer of its own.
 //!
 //! Every pixel sample draws its numbers from a generator keyed by (seed, pixel,
-//! sample), and rows are assembled in order, so the image has the same bits for any
-//! number of threads.
+//! sample), with the pixel numbered in the whole image, and the rows' buffers are
+//! added into the film in row order, so the image has the same bits for any number
+//! of threads, and a crop the same bits as the whole image there.
 
 use crate::film::{Accum, Film, FilmSample, FilmSpec, Layers, Window};
 use crate::integrator::{CameraSample, Integrator, RayCounts};

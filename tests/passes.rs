@@ -3,7 +3,7 @@
 //! merges refused.
 
 use crate::common::{scene, settings, snell_bin};
-use snell::film::{Aov, Film, Filter, Layers, Pass, Window};
+use snell::film::{Aov, Film, Filter, Layers, Pass};
 use snell::options::RenderOptions;
 use snell::render::{FilmOptions, render_film};
 use std::path::Path;
@@ -545,7 +545,6 @@ fn checkpoints_hold_the_rows_so_far() {
         dir.path(),
     );
     assert!(String::from_utf8_lossy(&r.stderr).contains("is a checkpoint (8 of 36 rows)"));
-    let _ = Window::full(1, 1);
 }
 
 /// Without a terminal, progress goes to stderr as plain lines (at most one per

@@ -8,7 +8,6 @@
 
 use snell::farm::plan::{Tile, equal_strips, plan_strips};
 use snell::farm::row_costs;
-use snell::film::Window;
 use snell::options::RenderOptions;
 use snell::render::{FilmOptions, render_film};
 use snell::scene::Scene;
@@ -163,5 +162,4 @@ fn main() {
             std::fs::metadata(&merged).unwrap().len() as f64 / 1e6
         );
     }
-    let _ = Window::full(1, 1);
 }
