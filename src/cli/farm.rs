@@ -191,6 +191,14 @@ fn submit(a: &SubmitArgs) -> Result<()> {
         Split::Balanced => plan_strips(&costs, settings.width, a.tiles as usize),
         Split::Equal => equal_strips(&costs, settings.width, a.tiles as usize),
     };
+    if tiles.len() < a.tiles as usize {
+        eprintln!(
+            "warning: the frame has {} rows, so it is split into {} tiles, not {}",
+            settings.height,
+            tiles.len(),
+            a.tiles
+        );
+    }
     let snell = std::env::current_exe().context("cannot find the snell binary")?;
     let mut plan = Plan {
         version: PLAN_VERSION,
