@@ -144,7 +144,24 @@ struct SampleMaker<'a> {
     transparent_background: bool,
 }
 
-impl SampleMaker<'_> {
+impl<'a> SampleMaker<'a> {
+    fn new(
+        integrator: &'a Integrator<'a>,
+        scene: &Scene,
+        settings: &'a RenderSettings,
+        spec: &'a FilmSpec,
+        transparent_background: bool,
+    ) -> SampleMaker<'a> {
+        SampleMaker {
+            integrator,
+            camera: scene.camera.with_resolution(settings.width, settings.height),
+            settings,
+            spec,
+            strata: strata(settings.spp),
+            transparent_background,
+        }
+    }
+
     /// Sample `s` of pixel (x, y) into `out`; false (and counted) when its radiance
     /// is not finite.
     fn sample(&self, x: u32, y: u32, s: u32, tally: &mut Tally, out: &mut FilmSample) -> bool {
@@ -235,14 +252,7 @@ fn render_film_banded(
         .with_terms(spec.layers.terms());
     let spectral_time = spectral_start.elapsed();
     let start = Instant::now();
-    let maker = SampleMaker {
-        integrator: &integrator,
-        camera: scene.camera.with_resolution(settings.width, settings.height),
-        settings,
-        spec: &spec,
-        strata: strata(settings.spp),
-        transparent_background: options.transparent_background,
-    };
+    let maker = SampleMaker::new(&integrator, scene, settings, &spec, options.transparent_background);
     let columns = spec.source_columns();
     let rows: Vec<u32> = spec.source_rows().collect();
     let mut film = spec.accum();
@@ -363,14 +373,7 @@ fn render_corners(
 pub fn row_costs(scene: &Scene, settings: &RenderSettings) -> Vec<u64> {
     let spec = film_spec(scene, settings, &FilmOptions::default());
     let integrator = Integrator::new(scene, settings);
-    let maker = SampleMaker {
-        integrator: &integrator,
-        camera: scene.camera.with_resolution(settings.width, settings.height),
-        settings,
-        spec: &spec,
-        strata: strata(settings.spp),
-        transparent_background: false,
-    };
+    let maker = SampleMaker::new(&integrator, scene, settings, &spec, false);
     (0..settings.height)
         .into_par_iter()
         .map(|y| {
