@@ -11,37 +11,7 @@ use std::process::Command;
 
 /// Two diffuse spheres whose silhouettes do not overlap, a point light, black
 /// background. Camera at +z looking down −z: right is +x, up is +y.
-const TWO_SPHERES: &str = r#"
-background = 0
-[camera]
-position = [0, 0, 5]
-look_at = [0, 0, 0]
-fov = 40
-resolution = [48, 36]
-
-[materials.grey]
-diffuse = 0.5
-[materials.red]
-diffuse = { rgb = [0.8, 0.1, 0.1] }
-
-[[lights]]
-type = "point"
-position = [3, 4, 6]
-intensity = 20
-
-[[shapes]]
-type = "sphere"
-name = "left ball"
-center = [-0.8, 0, 0]
-radius = 0.6
-material = "grey"
-
-[[shapes]]
-type = "sphere"
-center = [0.9, 0.2, -0.5]
-radius = 0.5
-material = "red"
-"#;
+const TWO_SPHERES: &str = include_str!("data/passes/two_spheres.toml");
 
 const SPHERES: [([f64; 3], f64); 2] = [([-0.8, 0.0, 0.0], 0.6), ([0.9, 0.2, -0.5], 0.5)];
 const W: u32 = 48;

@@ -174,33 +174,7 @@ def test_blender_sees_the_passes_and_reads_the_same_values(tmp_path):
     report(f"Blender 3.4 sees {len(seen)} sockets and reads {', '.join(sockets)} bit for bit")
 
 
-TWO_BALLS = """
-background = 0
-[camera]
-position = [0, 0, 5]
-look_at = [0, 0, 0]
-fov = 40
-resolution = [48, 36]
-[materials.grey]
-diffuse = 0.5
-[materials.red]
-diffuse = { rgb = [0.8, 0.1, 0.1] }
-[[lights]]
-type = "point"
-position = [3, 4, 6]
-intensity = 20
-[[shapes]]
-type = "sphere"
-name = "left ball"
-center = [-0.8, 0, 0]
-radius = 0.6
-material = "grey"
-[[shapes]]
-type = "sphere"
-center = [0.9, 0.2, -0.5]
-radius = 0.5
-material = "red"
-"""
+TWO_BALLS = (DATA.parent / "tests" / "data" / "passes" / "two_spheres.toml").read_text()
 
 
 def cryptomatte_decode(channels, header, layer):
