@@ -140,7 +140,7 @@ fn obj_mesh_loads_with_smooth_normals() {
     assert!(mesh.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-4));
     let mut g = Geometry::default();
     assert_eq!(g.add_mesh(&mesh, &Transform::IDENTITY, 0, true), 17_280);
-    assert_eq!(g.normals.len(), 17_280);
+    assert_eq!(g.attributes.corners.len(), 17_280);
 }
 
 /// Spawn rays from `hit` to both sides and check they do not hit at their origin.

@@ -10,7 +10,7 @@
 //! code intersects the primitives in the leaves (the watertight triangle test, the
 //! analytic sphere and cone).
 
-use crate::geometry::{Cross, Geometry, Primitive, Ray, SurfaceHit, TriangleHit, WoopRay, gamma};
+use crate::geometry::{Cross, Geometry, Hit, Primitive, Ray, SurfaceHit, TestRay, VertexAttributes, gamma};
 use crate::stats::RayCounts;
 use glam::{UVec2, Vec3A};
 use obvhs::aabb::Aabb;
@@ -21,8 +21,10 @@ use obvhs::ploc::PlocBuilder;
 use obvhs::{Boundable, BvhBuildParams};
 use std::ops::ControlFlow;
 
+mod instance;
 mod node;
 
+pub use instance::Instance;
 use node::NodeRay;
 
 /// Padding of each primitive's box, relative to its own coordinates: bounds such as a
@@ -52,7 +54,7 @@ pub struct Accel {
     prims: Vec<Primitive>,
     /// The object each primitive belongs to, in the same order.
     objects: Vec<u32>,
-    normals: Vec<[Vec3A; 3]>,
+    attributes: VertexAttributes,
 }
 
 /// A primitive and its object, as the build moves them.
@@ -135,13 +137,13 @@ impl Accel {
     /// Build the BVH (or two) over `geometry`.
     pub fn build(geometry: Geometry) -> Accel {
         let objects = geometry.object_of_each();
-        let Geometry { prims, normals, .. } = geometry;
+        let Geometry { prims, attributes, .. } = geometry;
         let (core, outliers) = split_outliers(prims.into_iter().zip(objects).collect());
         let mut out = Accel {
             parts: Vec::new(),
             prims: Vec::new(),
             objects: Vec::new(),
-            normals,
+            attributes,
         };
         for group in [core, outliers] {
             if !group.is_empty() {
@@ -206,6 +208,11 @@ impl Accel {
         self.parts.iter().map(|p| depth(&p.bvh)).collect()
     }
 
+    /// The box around every primitive, or None for an empty scene.
+    pub fn bounds(&self) -> Option<(Vec3A, Vec3A)> {
+        self.prims.iter().map(Primitive::bounds).reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+    }
+
     pub fn primitive_count(&self) -> usize {
         self.prims.len()
     }
@@ -217,26 +224,20 @@ impl Accel {
 
     /// [`Accel::closest_hit`], adding the node visits and primitive tests to `counts`.
     pub fn closest_hit_counted(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<SurfaceHit> {
-        let woop = WoopRay::new(ray);
-        let mut best: Option<(usize, f32, [f32; 3])> = None;
+        let r = TestRay::new(ray);
+        let mut best: Option<(usize, Hit)> = None;
+        let mut inner = RayCounts::default();
         let _ = self.walk(ray, tmax, counts, |id, tmax| {
-            let found = match &self.prims[id] {
-                Primitive::Triangle(tri) => tri.intersect(&woop, *tmax).map(|h| (h.t, h.b)),
-                Primitive::Sphere(s) => s.intersect(ray, *tmax).map(|t| (t, [0.0; 3])),
-                Primitive::Cone(c) => c.intersect(ray, *tmax).map(|t| (t, [0.0; 3])),
-            };
-            if let Some((t, b)) = found {
-                best = Some((id, t, b));
-                *tmax = t;
+            if let Some(h) = self.prims[id].intersect(&r, *tmax, &mut inner) {
+                *tmax = h.t();
+                best = Some((id, h));
             }
             ControlFlow::Continue(())
         });
-        let (id, t, b) = best?;
-        let mut hit = match &self.prims[id] {
-            Primitive::Triangle(tri) => tri.surface(&TriangleHit { t, b }, &self.normals),
-            Primitive::Sphere(s) => s.surface(ray, t),
-            Primitive::Cone(c) => c.surface(ray, t),
-        };
+        counts.node_visits += inner.node_visits;
+        counts.prim_tests += inner.prim_tests;
+        let (id, h) = best?;
+        let mut hit = self.prims[id].surface(&r, &h, &self.attributes);
         hit.object = self.objects[id];
         Some(hit)
     }
@@ -252,27 +253,17 @@ impl Accel {
         counts: &mut RayCounts,
         mut visit: impl FnMut(u32, Cross) -> Crossing,
     ) -> bool {
-        let woop = WoopRay::new(ray);
+        let r = TestRay::new(ray);
+        let mut inner = RayCounts::default();
+        let mut each = |m: u32, c: Cross| match visit(m, c) {
+            Crossing::Continue => ControlFlow::Continue(()),
+            Crossing::Stop => ControlFlow::Break(()),
+        };
         let walked = self.walk(ray, tmax, counts, |id, tmax| {
-            let prim = &self.prims[id];
-            let crossings = match prim {
-                Primitive::Triangle(tri) => [
-                    tri.intersect(&woop, *tmax).map(|h| Cross {
-                        t: h.t,
-                        entering: tri.faces(ray.d, &self.normals),
-                    }),
-                    None,
-                ],
-                Primitive::Sphere(s) => s.crossings(ray, *tmax),
-                Primitive::Cone(c) => c.crossings(ray, *tmax),
-            };
-            for c in crossings.into_iter().flatten() {
-                if let Crossing::Stop = visit(prim.material(), c) {
-                    return ControlFlow::Break(());
-                }
-            }
-            ControlFlow::Continue(())
+            self.prims[id].crossings(&r, *tmax, &self.attributes, &mut inner, &mut each)
         });
+        counts.node_visits += inner.node_visits;
+        counts.prim_tests += inner.prim_tests;
         walked.is_continue()
     }
 

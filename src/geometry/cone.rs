@@ -138,12 +138,17 @@ impl Cone {
         let scale = (self.base.abs().max_element() + self.height + r) as f32;
         let p_error = p32.abs() * gamma(2) + Vec3A::splat(scale * gamma(4));
         let n = n.as_vec3a();
+        // uv: the angle about the axis (from any fixed perpendicular), and z / h.
+        let e1 = self.axis.any_orthonormal_vector();
+        let e2 = self.axis.cross(e1);
+        let u = (qn.dot(e2).atan2(qn.dot(e1)) / std::f64::consts::TAU).rem_euclid(1.0);
         SurfaceHit {
             t,
             p: p32,
             p_error,
             ng: n,
             ns: n,
+            uv: glam::Vec2::new(u as f32, (z / self.height) as f32),
             material: self.material,
             object: 0,
         }

@@ -5,21 +5,34 @@
 //! own file. Scene-level shapes (quads, OBJ meshes) are lowered into these primitives
 //! when the scene is loaded (see `scene::build`).
 
+mod block;
 mod cone;
+mod cylinder;
 mod mesh;
+mod object_space;
 mod polygon;
+mod solid;
 mod sphere;
+mod torus;
 mod transform;
 mod triangle;
 
+pub use block::Block;
 pub use cone::Cone;
+pub use cylinder::Frustum;
 pub use mesh::{MeshData, MeshError, load_obj, read_obj};
+pub use object_space::ObjectSpace;
 pub use polygon::{PolygonError, triangulate};
+pub use solid::{Shape, Solid, SolidShape};
 pub use sphere::Sphere;
+pub use torus::Torus;
 pub use transform::Transform;
 pub use triangle::{Triangle, TriangleHit, WoopRay};
 
-use glam::Vec3A;
+use crate::accel::Instance;
+use crate::stats::RayCounts;
+use glam::{Vec2, Vec3A};
+use std::ops::ControlFlow;
 
 /// A ray with unit direction `d`.
 #[derive(Clone, Copy, Debug)]
@@ -47,6 +60,8 @@ pub struct SurfaceHit {
     pub ng: Vec3A,
     /// Unit shading normal (interpolated for smooth meshes), in ng's hemisphere.
     pub ns: Vec3A,
+    /// Texture coordinates (each shape's file says how it maps them).
+    pub uv: Vec2,
     /// Index into the scene's materials.
     pub material: u32,
     /// Index into the scene's objects (set by the BVH, 0 from a shape alone).
@@ -61,13 +76,74 @@ pub struct Cross {
     pub entering: bool,
 }
 
-/// The primitives the BVH holds.
+/// A ray prepared once for every primitive test: the watertight triangle test's
+/// shear is computed here, not per triangle.
+#[derive(Clone, Copy, Debug)]
+pub struct TestRay {
+    pub ray: Ray,
+    pub woop: WoopRay,
+}
+
+impl TestRay {
+    #[inline]
+    pub fn new(ray: &Ray) -> TestRay {
+        TestRay {
+            ray: *ray,
+            woop: WoopRay::new(ray),
+        }
+    }
+}
+
+/// A primitive's nearest crossing: its distance and what the primitive needs to
+/// build the surface there (a triangle's barycentrics), or, for an instance, the
+/// surface itself, already in world space.
+#[derive(Clone, Copy, Debug)]
+pub enum Hit {
+    At { t: f32, local: [f32; 3] },
+    Surface(SurfaceHit),
+}
+
+impl Hit {
+    #[inline]
+    pub fn t(&self) -> f32 {
+        match self {
+            Hit::At { t, .. } => *t,
+            Hit::Surface(s) => s.t,
+        }
+    }
+
+    #[inline]
+    fn at(t: f32) -> Hit {
+        Hit::At { t, local: [0.0; 3] }
+    }
+}
+
+/// The per-vertex normals and texture coordinates of the triangles that have them,
+/// indexed by [`Triangle::attrs`].
+#[derive(Clone, Debug, Default)]
+pub struct VertexAttributes {
+    pub corners: Vec<Corners>,
+}
+
+/// One triangle's vertex normals (smooth shading) and uvs.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Corners {
+    pub normals: Option<[Vec3A; 3]>,
+    pub uvs: Option<[Vec2; 3]>,
+}
+
+/// The primitives the BVH holds. Every method is a one-line forward to the shape's
+/// own file: adding a shape is its file plus its arm in each match here.
 #[derive(Clone, Debug)]
 pub enum Primitive {
     Sphere(Sphere),
     Triangle(Triangle),
     /// Boxed: cones are rare and larger than the other two.
     Cone(Box<Cone>),
+    /// Boxes, capped cylinders and cones, tori, in their object space.
+    Solid(Box<Solid>),
+    /// A scene stored once and placed by a transform (a two-level BVH).
+    Instance(Box<Instance>),
 }
 
 impl Primitive {
@@ -76,6 +152,69 @@ impl Primitive {
             Primitive::Sphere(s) => s.material,
             Primitive::Triangle(t) => t.material,
             Primitive::Cone(c) => c.material,
+            Primitive::Solid(s) => s.material,
+            Primitive::Instance(_) => 0,
+        }
+    }
+
+    /// The nearest crossing in `(0, tmax)`.
+    #[inline(always)]
+    pub fn intersect(&self, r: &TestRay, tmax: f32, counts: &mut RayCounts) -> Option<Hit> {
+        match self {
+            Primitive::Triangle(t) => t.intersect(&r.woop, tmax).map(|h| Hit::At { t: h.t, local: h.b }),
+            Primitive::Sphere(s) => s.intersect(&r.ray, tmax).map(Hit::at),
+            Primitive::Cone(c) => c.intersect(&r.ray, tmax).map(Hit::at),
+            Primitive::Solid(s) => s.intersect(&r.ray, tmax).map(Hit::at),
+            Primitive::Instance(i) => i.intersect(&r.ray, tmax, counts).map(Hit::Surface),
+        }
+    }
+
+    /// The surface at a hit that [`Primitive::intersect`] found.
+    #[inline]
+    pub fn surface(&self, r: &TestRay, h: &Hit, attrs: &VertexAttributes) -> SurfaceHit {
+        let (t, local) = match h {
+            Hit::Surface(s) => return *s,
+            Hit::At { t, local } => (*t, *local),
+        };
+        match self {
+            Primitive::Triangle(tri) => tri.surface(&TriangleHit { t, b: local }, attrs),
+            Primitive::Sphere(s) => s.surface(&r.ray, t),
+            Primitive::Cone(c) => c.surface(&r.ray, t),
+            Primitive::Solid(s) => s.surface(&r.ray, t),
+            Primitive::Instance(_) => unreachable!("an instance's hit is its surface"),
+        }
+    }
+
+    /// Every crossing in `(0, tmax)`, in no particular order across primitives,
+    /// handed to `visit` with the material crossed, until it breaks.
+    #[inline]
+    pub fn crossings(
+        &self,
+        r: &TestRay,
+        tmax: f32,
+        attrs: &VertexAttributes,
+        counts: &mut RayCounts,
+        visit: &mut dyn FnMut(u32, Cross) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let m = self.material();
+        let mut each = |c: Option<Cross>| c.map_or(ControlFlow::Continue(()), |c| visit(m, c));
+        match self {
+            Primitive::Triangle(tri) => each(tri.intersect(&r.woop, tmax).map(|h| Cross {
+                t: h.t,
+                entering: tri.faces(r.ray.d, attrs),
+            })),
+            Primitive::Sphere(s) => {
+                let [a, b] = s.crossings(&r.ray, tmax);
+                each(a)?;
+                each(b)
+            }
+            Primitive::Cone(c) => {
+                let [a, b] = c.crossings(&r.ray, tmax);
+                each(a)?;
+                each(b)
+            }
+            Primitive::Solid(s) => s.crossings(&r.ray, tmax, &mut |c| visit(m, c)),
+            Primitive::Instance(i) => i.crossings(&r.ray, tmax, counts, visit),
         }
     }
 
@@ -88,6 +227,9 @@ impl Primitive {
         match self {
             Primitive::Sphere(_) => ("sphere", (hi - lo).min_element() * 0.5, far),
             Primitive::Cone(_) => ("cone", (hi - lo).min_element() * 0.5, far),
+            Primitive::Solid(s) => (s.shape.name(), s.detail(), far),
+            // An instance's own primitives were checked when its scene was built.
+            Primitive::Instance(_) => ("instance", f32::INFINITY, far),
             Primitive::Triangle(t) => {
                 let [a, b, c] = t.p;
                 (
@@ -104,16 +246,18 @@ impl Primitive {
             Primitive::Sphere(s) => s.bounds(),
             Primitive::Triangle(t) => t.bounds(),
             Primitive::Cone(c) => c.bounds(),
+            Primitive::Solid(s) => s.bounds(),
+            Primitive::Instance(i) => i.bounds(),
         }
     }
 }
 
-/// Geometry lowered from a scene: primitives, plus the per-vertex normals of smooth
-/// triangles (indexed by [`Triangle::normals`]).
+/// Geometry lowered from a scene: primitives, plus the per-vertex normals and uvs of
+/// the triangles that have them.
 #[derive(Clone, Debug, Default)]
 pub struct Geometry {
     pub prims: Vec<Primitive>,
-    pub normals: Vec<[Vec3A; 3]>,
+    pub attributes: VertexAttributes,
     /// Where each object's primitives start in `prims`, in object order (see
     /// [`Geometry::begin_object`]); primitives before the first start are object 0.
     pub object_starts: Vec<usize>,
@@ -269,17 +413,29 @@ impl Geometry {
 
     /// Add one triangle; degenerate or non-finite ones are refused.
     pub fn add_triangle(&mut self, p: [Vec3A; 3], material: u32, normals: Option<[Vec3A; 3]>) -> Result<(), String> {
+        self.add_triangle_with(
+            p,
+            material,
+            Corners {
+                normals,
+                uvs: None,
+            },
+        )
+    }
+
+    /// Add one triangle with vertex normals and uvs (either may be absent).
+    pub fn add_triangle_with(&mut self, p: [Vec3A; 3], material: u32, corners: Corners) -> Result<(), String> {
         if p.iter().any(|v| !v.is_finite()) {
             return Err("a vertex is not finite after the transform".into());
         }
         if triangle_normal(p).is_none() {
             return Err("the triangle is degenerate (its vertices are collinear)".into());
         }
-        let normals = normals.map(|n| {
-            self.normals.push(n);
-            (self.normals.len() - 1) as u32
+        let attrs = (corners.normals.is_some() || corners.uvs.is_some()).then(|| {
+            self.attributes.corners.push(corners);
+            (self.attributes.corners.len() - 1) as u32
         });
-        self.prims.push(Primitive::Triangle(Triangle { p, normals, material }));
+        self.prims.push(Primitive::Triangle(Triangle { p, attrs, material }));
         Ok(())
     }
 

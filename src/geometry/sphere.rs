@@ -146,6 +146,7 @@ impl Sphere {
             p_error,
             ng: n,
             ns: n,
+            uv: sphere_uv(n_local),
             material: self.material,
             object: 0,
         }
@@ -174,4 +175,13 @@ impl Sphere {
             }
         }
     }
+}
+
+/// A sphere's texture coordinates at the unit object-space normal `n`: u is the
+/// longitude about +y, 0 (and 1) facing −z and ½ facing +z; v the latitude, 0 at the
+/// bottom pole and 1 at the top.
+pub fn sphere_uv(n: Vec3A) -> glam::Vec2 {
+    let u = 0.5 + n.x.atan2(n.z) / std::f32::consts::TAU;
+    let v = (n.y.clamp(-1.0, 1.0)).asin() / std::f32::consts::PI + 0.5;
+    glam::Vec2::new(u, v)
 }

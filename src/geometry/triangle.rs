@@ -10,14 +10,15 @@
 //! order, so a ray through the edge can not slip between them. Edge functions that
 //! come out exactly zero are recomputed in f64, as the paper prescribes.
 
-use super::{Ray, SurfaceHit, gamma, triangle_normal};
-use glam::Vec3A;
+use super::{Ray, SurfaceHit, VertexAttributes, gamma, triangle_normal};
+use glam::{Vec2, Vec3A};
 
 #[derive(Clone, Debug)]
 pub struct Triangle {
     pub p: [Vec3A; 3],
-    /// Index of the per-vertex normals in `Geometry::normals`, for smooth meshes.
-    pub normals: Option<u32>,
+    /// Index of the per-vertex normals and uvs in [`VertexAttributes`], for smooth or
+    /// textured meshes.
+    pub attrs: Option<u32>,
     pub material: u32,
 }
 
@@ -169,17 +170,22 @@ impl Triangle {
     }
 
     /// The surface at a crossing found by [`Triangle::intersect`].
-    pub fn surface(&self, hit: &TriangleHit, normals: &[[Vec3A; 3]]) -> SurfaceHit {
+    pub fn surface(&self, hit: &TriangleHit, attrs: &VertexAttributes) -> SurfaceHit {
         let [b0, b1, b2] = hit.b;
         let [p0, p1, p2] = self.p;
         let p = p0 * b0 + p1 * b1 + p2 * b2;
         let p_error = ((p0 * b0).abs() + (p1 * b1).abs() + (p2 * b2).abs()) * gamma(7);
         // Degenerate triangles are refused when they are added, so this is Some.
         let mut ng = triangle_normal(self.p).unwrap_or(Vec3A::Z);
-        let ns = match self.normals {
+        let corners = self.attrs.map(|i| attrs.corners[i as usize]).unwrap_or_default();
+        // Without uvs, the barycentrics of the second and third vertex.
+        let uv = match corners.uvs {
+            None => Vec2::new(b1, b2),
+            Some([u0, u1, u2]) => u0 * b0 + u1 * b1 + u2 * b2,
+        };
+        let ns = match corners.normals {
             None => ng,
-            Some(i) => {
-                let [n0, n1, n2] = normals[i as usize];
+            Some([n0, n1, n2]) => {
                 let ns = (n0 * b0 + n1 * b1 + n2 * b2).normalize_or(ng);
                 // The mesh's normals say which way is out.
                 if ns.dot(ng) < 0.0 {
@@ -194,6 +200,7 @@ impl Triangle {
             p_error,
             ng,
             ns,
+            uv,
             material: self.material,
             object: 0,
         }
@@ -201,10 +208,9 @@ impl Triangle {
 
     /// True when `d` goes against the triangle's outward side: its winding normal, or
     /// for a smooth triangle the side its vertex normals point to.
-    pub fn faces(&self, d: Vec3A, normals: &[[Vec3A; 3]]) -> bool {
+    pub fn faces(&self, d: Vec3A, attrs: &VertexAttributes) -> bool {
         let mut ng = triangle_normal(self.p).unwrap_or(Vec3A::Z);
-        if let Some(i) = self.normals {
-            let [n0, n1, n2] = normals[i as usize];
+        if let Some([n0, n1, n2]) = self.attrs.and_then(|i| attrs.corners[i as usize].normals) {
             if (n0 + n1 + n2).dot(ng) < 0.0 {
                 ng = -ng;
             }
