@@ -3,7 +3,9 @@
 
 use super::file::*;
 use super::{Camera, Falloff, Light, LightShape, Location, Material, Scene, SceneError, SceneParts};
-use crate::geometry::{Geometry, Primitive, Sphere, Transform, load_obj};
+use crate::geometry::{
+    Block, Corners, Frustum, Geometry, ObjectSpace, Primitive, Solid, SolidShape, Sphere, Torus, Transform, load_obj,
+};
 use crate::ior::Ior;
 use crate::spectrum::{Spectrum, illuminant, planck, rgb_illuminant, rgb_reflectance, rgb_unbounded};
 use glam::{Affine3A, Mat3A, Vec3, Vec3A};
@@ -83,6 +85,12 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
     }
 
     // Shapes, lowered into primitives
+    let shapes = Shapes {
+        names: &names,
+        prototypes: &file.prototypes,
+        built: Default::default(),
+        building: Default::default(),
+    };
     let mut geometry = Geometry::default();
     let mut objects = Vec::new();
     for (i, def) in file.shapes.iter().enumerate() {
@@ -94,7 +102,7 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
                 .unwrap_or_else(|| def.get_ref().kind.default_name(i)),
         );
         let first = geometry.prims.len();
-        shape(&ctx, def, &names, &mut geometry)?;
+        shape(&ctx, def, &shapes, &mut geometry)?;
         geometry
             .check_extent_of(first..geometry.prims.len())
             .map_err(|m| ctx.invalid(def.span(), m))?;
@@ -402,29 +410,90 @@ fn transform(def: &Option<TransformDef>) -> Result<Transform, String> {
     Transform::new(m).ok_or_else(|| "transform: the matrix is singular".into())
 }
 
-fn shape(
-    ctx: &Ctx,
-    def: &toml::Spanned<ShapeDef>,
-    names: &HashMap<String, u32>,
-    out: &mut Geometry,
-) -> Result<(), SceneError> {
+/// What lowering a shape needs besides the shape: material names, and the
+/// prototypes that instances place, each built into its BVH once.
+struct Shapes<'a> {
+    names: &'a HashMap<String, u32>,
+    prototypes: &'a std::collections::BTreeMap<String, toml::Spanned<PrototypeDef>>,
+    built: std::cell::RefCell<HashMap<String, std::sync::Arc<crate::accel::Accel>>>,
+    /// The prototypes being built, to refuse one that contains itself.
+    building: std::cell::RefCell<Vec<String>>,
+}
+
+impl Shapes<'_> {
+    /// The BVH of prototype `name`, built on first use.
+    fn prototype(
+        &self,
+        ctx: &Ctx,
+        name: &toml::Spanned<String>,
+    ) -> Result<std::sync::Arc<crate::accel::Accel>, SceneError> {
+        let key = name.get_ref();
+        if let Some(a) = self.built.borrow().get(key) {
+            return Ok(a.clone());
+        }
+        let def = self.prototypes.get(key).ok_or_else(|| {
+            let known: Vec<&str> = self.prototypes.keys().map(String::as_str).collect();
+            ctx.invalid(
+                name.span(),
+                format!(
+                    "unknown prototype `{key}`; the file defines: {}",
+                    if known.is_empty() { "none".to_string() } else { known.join(", ") }
+                ),
+            )
+        })?;
+        if self.building.borrow().contains(key) {
+            return Err(ctx.invalid(name.span(), format!("prototype `{key}` contains itself")));
+        }
+        self.building.borrow_mut().push(key.clone());
+        let mut geometry = Geometry::default();
+        for shape_def in &def.get_ref().shapes {
+            shape(ctx, shape_def, self, &mut geometry)?;
+        }
+        self.building.borrow_mut().pop();
+        if geometry.prims.is_empty() {
+            return Err(ctx.invalid(def.span(), format!("prototype `{key}` has no shapes")));
+        }
+        let accel = std::sync::Arc::new(crate::accel::Accel::build(geometry));
+        self.built.borrow_mut().insert(key.clone(), accel.clone());
+        Ok(accel)
+    }
+}
+
+fn shape(ctx: &Ctx, def: &toml::Spanned<ShapeDef>, shapes: &Shapes, out: &mut Geometry) -> Result<(), SceneError> {
+    let names = shapes.names;
     let span = def.span();
     let s = def.get_ref();
     let kind = format!("{:?}", s.kind).to_lowercase();
-    let material = *names.get(s.material.get_ref()).ok_or_else(|| {
+    let tf = transform(&s.transform).map_err(|m| ctx.invalid(span.clone(), m))?;
+    let missing = |key: &str| ctx.invalid(span.clone(), format!("a {kind} needs `{key}`"));
+    if s.kind == ShapeKind::Instance {
+        let name = s.prototype.as_ref().ok_or_else(|| missing("prototype"))?;
+        if s.material.is_some() {
+            return Err(ctx.invalid(
+                span,
+                "an instance takes its materials from its prototype's shapes: remove `material`",
+            ));
+        }
+        let accel = shapes.prototype(ctx, name)?;
+        let space = ObjectSpace::from_transform(&tf);
+        if let Some(i) = crate::accel::Instance::new(accel, space) {
+            out.prims.push(Primitive::Instance(Box::new(i)));
+        }
+        return Ok(());
+    }
+    let material = s.material.as_ref().ok_or_else(|| missing("material"))?;
+    let material = *names.get(material.get_ref()).ok_or_else(|| {
         let mut known: Vec<&str> = names.keys().map(String::as_str).collect();
         known.sort();
         ctx.invalid(
-            s.material.span(),
+            material.span(),
             format!(
                 "unknown material `{}`; the file defines: {}",
-                s.material.get_ref(),
+                material.get_ref(),
                 known.join(", ")
             ),
         )
     })?;
-    let tf = transform(&s.transform).map_err(|m| ctx.invalid(span.clone(), m))?;
-    let missing = |key: &str| ctx.invalid(span.clone(), format!("a {kind} needs `{key}`"));
     let vertices = |n: usize| -> Result<Vec<Vec3A>, SceneError> {
         let v = s.vertices.as_ref().ok_or_else(|| missing("vertices"))?;
         if v.len() != n {
@@ -432,7 +501,74 @@ fn shape(
         }
         Ok(v.iter().map(|p| tf.point(vec3(p))).collect())
     };
+    // A solid's object space: the transform after moving it to its centre.
+    let solid = |shape: SolidShape| -> Result<Primitive, SceneError> {
+        let c = s.center.as_ref().map(vec3).ok_or_else(|| missing("center"))?;
+        let space = ObjectSpace::from_transform(&tf);
+        let space = ObjectSpace::new(space.matrix() * glam::DAffine3::from_translation(c.as_dvec3()))
+            .ok_or_else(|| ctx.invalid(span.clone(), "the transform is singular"))?;
+        Ok(Primitive::Solid(Box::new(Solid::new(shape, space, material))))
+    };
+    let get = |v: Option<Positive>, key: &str| v.map(|v| v.0).ok_or_else(|| missing(key));
     match s.kind {
+        ShapeKind::Instance => unreachable!("handled above"),
+        ShapeKind::Box => {
+            let size = s.size.ok_or_else(|| missing("size"))?;
+            let half = glam::DVec3::new(size[0].0, size[1].0, size[2].0) * 0.5;
+            out.prims.push(solid(SolidShape::Block(Block { half }))?);
+        }
+        ShapeKind::Cylinder | ShapeKind::Cone => {
+            let (r, h) = (get(s.radius, "radius")?, get(s.height, "height")?);
+            let f = if s.kind == ShapeKind::Cone { Frustum::cone(r, h) } else { Frustum::cylinder(r, h) };
+            out.prims.push(solid(SolidShape::Frustum(f))?);
+        }
+        ShapeKind::Torus => {
+            let (ring, tube) = (get(s.ring, "ring")?, get(s.tube, "tube")?);
+            if tube >= ring {
+                return Err(ctx.invalid(
+                    span,
+                    format!("a torus's `tube` ({tube}) must be smaller than its `ring` ({ring})"),
+                ));
+            }
+            out.prims.push(solid(SolidShape::Torus(Torus { ring, tube }))?);
+        }
+        ShapeKind::Triangles => {
+            let v = s.vertices.as_ref().ok_or_else(|| missing("vertices"))?;
+            let indices = s.indices.as_ref().ok_or_else(|| missing("indices"))?;
+            let count = |what: &str, n: Option<usize>| match n {
+                Some(n) if n != v.len() => Err(ctx.invalid(
+                    span.clone(),
+                    format!("`{what}` has {n} entries; it needs one per vertex ({})", v.len()),
+                )),
+                _ => Ok(()),
+            };
+            count("normals", s.normals.as_ref().map(Vec::len))?;
+            count("uvs", s.uvs.as_ref().map(Vec::len))?;
+            let p: Vec<Vec3A> = v.iter().map(|p| tf.point(vec3(p))).collect();
+            let n: Option<Vec<Vec3A>> = s.normals.as_ref().map(|n| n.iter().map(|n| tf.normal(vec3(n))).collect());
+            let uv: Option<Vec<glam::Vec2>> = s
+                .uvs
+                .as_ref()
+                .map(|u| u.iter().map(|u| glam::Vec2::new(u[0].0 as f32, u[1].0 as f32)).collect());
+            let mut added = 0;
+            for (k, tri) in indices.get_ref().iter().enumerate() {
+                if let Some(bad) = tri.iter().find(|&&i| i as usize >= v.len()) {
+                    return Err(ctx.invalid(
+                        indices.span(),
+                        format!("triangle {k} names vertex {bad}; there are {} vertices", v.len()),
+                    ));
+                }
+                let pick = |a: &Vec<Vec3A>| tri.map(|i| a[i as usize]);
+                let corners = Corners {
+                    normals: n.as_ref().map(pick).filter(|n| n.iter().all(|v| v.is_finite())),
+                    uvs: uv.as_ref().map(|u| tri.map(|i| u[i as usize])),
+                };
+                added += out.add_triangle_with(pick(&p), material, corners).is_ok() as usize;
+            }
+            if added == 0 {
+                return Err(ctx.invalid(indices.span(), "the triangles are all degenerate (or there are none)"));
+            }
+        }
         ShapeKind::Sphere => {
             let center = s.center.as_ref().map(vec3).ok_or_else(|| missing("center"))?;
             let radius = s.radius.ok_or_else(|| missing("radius"))?.0 as f32;

@@ -99,6 +99,17 @@ pub struct SceneFile {
     pub lights: Vec<Spanned<LightDef>>,
     #[serde(default)]
     pub shapes: Vec<Spanned<ShapeDef>>,
+    /// Sub-scenes stored once and placed by `instance` shapes.
+    #[serde(default)]
+    pub prototypes: BTreeMap<String, Spanned<PrototypeDef>>,
+}
+
+/// `[prototypes.NAME]`: shapes stored once, placed by `{ type = "instance",
+/// prototype = "NAME", transform = … }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PrototypeDef {
+    pub shapes: Vec<Spanned<ShapeDef>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -188,6 +199,12 @@ pub enum ShapeKind {
     Triangle,
     Quad,
     Mesh,
+    Box,
+    Cylinder,
+    Cone,
+    Torus,
+    Triangles,
+    Instance,
 }
 
 impl ShapeKind {
@@ -198,6 +215,12 @@ impl ShapeKind {
             ShapeKind::Triangle => "triangle",
             ShapeKind::Quad => "quad",
             ShapeKind::Mesh => "mesh",
+            ShapeKind::Box => "box",
+            ShapeKind::Cylinder => "cylinder",
+            ShapeKind::Cone => "cone",
+            ShapeKind::Torus => "torus",
+            ShapeKind::Triangles => "triangles",
+            ShapeKind::Instance => "instance",
         };
         format!("{kind}{index}")
     }
@@ -213,10 +236,25 @@ pub struct ShapeDef {
     /// The object's name, for Cryptomatte and the objectId pass [default: the type
     /// and the shape's index in the file, `sphere3`].
     pub name: Option<String>,
-    pub material: Spanned<String>,
+    /// Every shape but an instance has one.
+    pub material: Option<Spanned<String>>,
     pub center: Option<Vec3Def>,
     pub radius: Option<Positive>,
+    /// Box: full side lengths.
+    pub size: Option<[Positive; 3]>,
+    /// Cylinder, cone: along the axis (object-space y).
+    pub height: Option<Positive>,
+    /// Torus: the ring's radius and the tube's.
+    pub ring: Option<Positive>,
+    pub tube: Option<Positive>,
     pub vertices: Option<Vec<Vec3Def>>,
+    /// Triangles: vertex indices, three per triangle, and optional per-vertex
+    /// normals and texture coordinates.
+    pub indices: Option<Spanned<Vec<[u32; 3]>>>,
+    pub normals: Option<Vec<Vec3Def>>,
+    pub uvs: Option<Vec<[Real; 2]>>,
+    /// Instance: the prototype it places.
+    pub prototype: Option<Spanned<String>>,
     pub file: Option<Spanned<String>>,
     pub smooth: Option<bool>,
     pub transform: Option<TransformDef>,
