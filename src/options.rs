@@ -17,6 +17,8 @@ pub const MAX_DEPTH: u32 = 1000;
 pub const STACK_PER_DEPTH: usize = 16 << 10;
 /// The most camera samples per pixel.
 pub const MAX_SPP: u32 = 1 << 20;
+/// The most points sampled on an area light per shading point.
+pub const MAX_LIGHT_SAMPLES: u32 = 4096;
 /// The widest or tallest image, in pixels.
 pub const MAX_RESOLUTION: u32 = 1 << 16;
 /// The most worker threads.
@@ -77,14 +79,19 @@ pub struct RenderOptions {
     #[arg(long, value_enum)]
     pub wavelength_sampling: Option<WavelengthSampling>,
     /// Longest path, 1 to 1000; the camera ray is depth 1 [default: the scene's, else 5].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_DEPTH as i64))]
+    #[arg(long, alias = "rLimit", value_parser = clap::value_parser!(u32).range(1..=MAX_DEPTH as i64))]
     #[serde(default, deserialize_with = "in_range::<_, 1, { MAX_DEPTH as u64 }>")]
     pub max_depth: Option<u32>,
     /// Child rays whose throughput is below this at every wavelength are not cast;
     /// 0 casts every child up to --max-depth [default: the scene's, else 1e-4].
-    #[arg(long, value_parser = parse_cutoff)]
+    #[arg(long, alias = "cutOff", value_parser = parse_cutoff)]
     #[serde(default, deserialize_with = "cutoff")]
     pub cutoff: Option<f64>,
+    /// Points sampled on each area light (sphere, rectangle) per shading point, 1 to
+    /// 4096, stratified [default: the scene's, else 16].
+    #[arg(long, alias = "lSamples", value_parser = clap::value_parser!(u32).range(1..=MAX_LIGHT_SAMPLES as i64))]
+    #[serde(default, deserialize_with = "in_range::<_, 1, { MAX_LIGHT_SAMPLES as u64 }>")]
+    pub light_samples: Option<u32>,
     /// Shading mode [default: the scene's, else classic].
     #[arg(long, value_enum)]
     pub mode: Option<ShadingMode>,
@@ -122,6 +129,7 @@ impl RenderOptions {
             max_depth: self.max_depth.or(file.max_depth),
             cutoff: self.cutoff.or(file.cutoff),
             mode: self.mode.or(file.mode),
+            light_samples: self.light_samples.or(file.light_samples),
             seed: self.seed.or(file.seed),
             dispersion: self.dispersion.or(file.dispersion),
             dispersion_tolerance: self.dispersion_tolerance.or(file.dispersion_tolerance),

@@ -177,7 +177,7 @@ impl<'a> SampleMaker<'a> {
         let wavelengths = self.integrator.wavelengths();
         let wl = wavelengths.sample(jitter(settings.seed, pixel, s, settings.spp, rng.uniform()));
         let ray = self.camera.ray(fx, fy);
-        let (xyz, sample) = trace_sample(self.integrator, &ray, wl, self.transparent_background, tally, (x, y, s));
+        let (xyz, sample) = trace_sample(self.integrator, &ray, wl, &mut rng, self.transparent_background, tally, (x, y, s));
         if let Some(xyz) = xyz {
             self.spec.fill(out, fx as f64, fy as f64, wl, xyz, &sample);
         }
@@ -193,11 +193,12 @@ fn trace_sample(
     integrator: &Integrator,
     ray: &crate::geometry::Ray,
     wl: &crate::spectrum::Wavelengths,
+    rng: &mut SampleRng,
     transparent_background: bool,
     tally: &mut Tally,
     at: (u32, u32, u32),
 ) -> (Option<[f64; 3]>, CameraSample) {
-    let mut sample = integrator.camera_sample(ray, wl, &mut tally.counts);
+    let mut sample = integrator.camera_sample(ray, wl, rng, &mut tally.counts);
     if transparent_background && sample.first.is_none() {
         sample.l = SampledSpectrum::ZERO;
     }
@@ -328,7 +329,7 @@ fn render_corners(
                     let wl = wavelengths.sample(rng.uniform());
                     let ray = camera.ray(x as f32, y as f32);
                     // A corner whose radiance is not finite counts as black.
-                    let (xyz, sample) = trace_sample(&integrator, &ray, wl, false, &mut tally, (x, y, 0));
+                    let (xyz, sample) = trace_sample(&integrator, &ray, wl, &mut rng, false, &mut tally, (x, y, 0));
                     (xyz.unwrap_or([0.0; 3]), sample.first.is_some())
                 })
                 .collect();

@@ -18,6 +18,9 @@ pub const DEFAULT_WAVELENGTHS_DISPERSIVE: usize = 16;
 pub const DISPERSION_TOLERANCE_PIXELS: f32 = 0.25;
 /// The SPD's maximum tree depth, the eye ray being depth 1.
 pub const SPD_DEPTH: u32 = 5;
+/// Points sampled on each area light per shading point, unless the scene or
+/// `--light-samples` says otherwise.
+pub const DEFAULT_LIGHT_SAMPLES: u32 = 16;
 /// Default wavelength sampling; see docs/spectral-sampling.md.
 pub const DEFAULT_SAMPLING: WavelengthSampling = WavelengthSampling::Scene;
 
@@ -39,6 +42,8 @@ pub struct RenderSettings {
     /// directions of the first and last wavelength that one ray may carry.
     pub dispersion_tolerance: f32,
     pub filter: Filter,
+    /// Points sampled on each area light per shading point.
+    pub light_samples: u32,
 }
 
 /// Where in each pixel the camera rays go.
@@ -154,6 +159,7 @@ impl RenderSettings {
             dispersion: o.dispersion.unwrap_or_default(),
             dispersion_tolerance: tolerance,
             filter: if spd { Filter::Box } else { o.filter.unwrap_or_default() },
+            light_samples: o.light_samples.unwrap_or(DEFAULT_LIGHT_SAMPLES),
         })
     }
 }

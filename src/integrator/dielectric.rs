@@ -9,7 +9,7 @@ use crate::optics::{cos_transmitted, fresnel_dielectric, refract_shaded};
 use crate::options::Dispersion;
 use crate::options::ShadingMode;
 use crate::spectrum::{MAX_WAVELENGTHS, SampledSpectrum, Wavelengths};
-use crate::stats::RayCounts;
+use super::Cx;
 use glam::Vec3A;
 
 /// What a ray meets at a surface, as a medium boundary.
@@ -112,8 +112,7 @@ impl Integrator<'_> {
         k_t: &SampledSpectrum,
         depth: u32,
         beta: &SampledSpectrum,
-        wl: &Wavelengths,
-        counts: &mut RayCounts,
+        cx: &mut Cx,
     ) -> SampledSpectrum {
         let beta_t = *beta * *k_t;
         if !self.worth_tracing(&beta_t) {
@@ -123,11 +122,11 @@ impl Integrator<'_> {
             // The packet stays whole: one direction serves every wavelength.
             let lane = beta_t.0.iter().position(|v| *v != 0.0).unwrap_or(0);
             return match refract_shaded(at.d, at.ns, at.ng, interface.eta.0[lane]) {
-                Some(dir) => *k_t * self.refracted_ray(at, interface, dir, depth, &beta_t, wl, counts),
+                Some(dir) => *k_t * self.refracted_ray(at, interface, dir, depth, &beta_t, cx),
                 None => SampledSpectrum::ZERO, // total internal reflection
             };
         }
-        self.dispersed(at, interface, k_t, depth, &beta_t, wl, counts)
+        self.dispersed(at, interface, k_t, depth, &beta_t, cx)
     }
 
     /// K_T I_T at a dispersive interface for a packet of several wavelengths. Kept
@@ -142,9 +141,9 @@ impl Integrator<'_> {
         k_t: &SampledSpectrum,
         depth: u32,
         beta_t: &SampledSpectrum,
-        wl: &Wavelengths,
-        counts: &mut RayCounts,
+        cx: &mut Cx,
     ) -> SampledSpectrum {
+        let wl = cx.wl;
         let beta_t = *beta_t;
         // Each wavelength's direction; None under total internal reflection.
         let mut dirs = [None; MAX_WAVELENGTHS];
@@ -156,11 +155,11 @@ impl Integrator<'_> {
         let mut out = SampledSpectrum::ZERO;
         match self.dispersion {
             Dispersion::Split => {
-                counts.splits += 1;
+                cx.counts.splits += 1;
                 for (i, dir) in dirs.iter().enumerate().take(wl.n) {
                     let beta_i = beta_t.only_lane(i);
                     if let (Some(dir), true) = (*dir, self.worth_tracing(&beta_i)) {
-                        let l = self.refracted_ray(at, interface, dir, depth, &beta_i, wl, counts);
+                        let l = self.refracted_ray(at, interface, dir, depth, &beta_i, cx);
                         out.0[i] = k_t.0[i] * l.0[i];
                     }
                 }
@@ -169,7 +168,7 @@ impl Integrator<'_> {
                 // One lane, chosen by a hash of where the packet is, carries the
                 // packet: its weight times the number of lanes keeps the estimate
                 // unbiased over the choice.
-                counts.splits += 1;
+                cx.counts.splits += 1;
                 let active = beta_t.nonzero_lanes();
                 let pick = hash_point(at.hit.p) as usize % active;
                 let h = (0..wl.n).filter(|&i| beta_t.0[i] != 0.0).nth(pick).unwrap_or(0);
@@ -177,7 +176,7 @@ impl Integrator<'_> {
                 let mut beta_h = beta_t.only_lane(h);
                 beta_h.0[h] *= scale;
                 if let Some(dir) = dirs[h] {
-                    let l = self.refracted_ray(at, interface, dir, depth, &beta_h, wl, counts);
+                    let l = self.refracted_ray(at, interface, dir, depth, &beta_h, cx);
                     out.0[h] = k_t.0[h] * l.0[h] * scale;
                 }
             }
@@ -219,7 +218,7 @@ impl Integrator<'_> {
                     if self.worth_tracing(&beta) {
                         // The middle wavelength's direction carries the group.
                         let centre = dir((start + end - 1) / 2);
-                        let l = self.refracted_ray(at, interface, centre, depth, &beta, wl, counts);
+                        let l = self.refracted_ray(at, interface, centre, depth, &beta, cx);
                         for &i in group {
                             out.0[i] = k_t.0[i] * l.0[i];
                         }
@@ -227,7 +226,7 @@ impl Integrator<'_> {
                     groups += 1;
                     start = end;
                 }
-                counts.splits += (groups > 1) as u64;
+                cx.counts.splits += (groups > 1) as u64;
             }
         }
         out
@@ -242,12 +241,11 @@ impl Integrator<'_> {
         dir: Vec3A,
         depth: u32,
         beta: &SampledSpectrum,
-        wl: &Wavelengths,
-        counts: &mut RayCounts,
+        cx: &mut Cx,
     ) -> SampledSpectrum {
         let origin = spawn_origin(at.hit.p, at.hit.p_error, at.ng, dir);
-        counts.refraction += 1;
-        self.trace(&Ray::new(origin, dir), depth + 1, beta, wl, interface.media, counts)
+        cx.counts.refraction += 1;
+        self.trace(&Ray::new(origin, dir), depth + 1, beta, interface.media, cx)
     }
 }
 

@@ -19,6 +19,7 @@ use crate::optics::reflect;
 use crate::options::Dispersion;
 use crate::options::ShadingMode;
 use crate::scene::{Incident, Material, Scene};
+use crate::sampler::SampleRng;
 use crate::settings::RenderSettings;
 use crate::spectrum::{
     Emitters, SampledSpectrum, Spectrum, Tabulated, TabulatedIor, WavelengthSampler, WavelengthSampling, Wavelengths,
@@ -41,6 +42,14 @@ const MAX_CROSSINGS: u32 = 1 << 20;
 /// False only in the benchmark build that measures what dispersion support costs.
 const DISPERSION: bool = !cfg!(feature = "bench-no-dispersion");
 
+/// One camera sample's context through the recursion: its wavelengths, its ray
+/// counts and its random stream (DESIGN.md §3).
+pub struct Cx<'c> {
+    pub wl: &'c Wavelengths,
+    pub counts: &'c mut RayCounts,
+    pub rng: &'c mut SampleRng,
+}
+
 /// Evaluates the recursion for one scene and one set of settings.
 pub struct Integrator<'a> {
     scene: &'a Scene,
@@ -60,7 +69,13 @@ pub struct Integrator<'a> {
     stop: &'a (dyn Fn() -> bool + Sync),
     /// Whether camera samples carry the reflected and refracted terms' XYZ.
     keep_terms: bool,
+    /// Points per area light per shading point, and their strata.
+    light_samples: u32,
+    light_strata: (u32, u32),
 }
+
+/// The largest f32 below 1.
+const ONE_BELOW: f32 = 1.0 - f32::EPSILON / 2.0;
 
 /// A material's spectra, tabulated over the render's packets.
 struct MaterialTables {
@@ -225,6 +240,8 @@ impl<'a> Integrator<'a> {
             background,
             stop: &|| false,
             keep_terms: false,
+            light_samples: settings.light_samples.max(1),
+            light_strata: crate::sampler::strata(settings.light_samples.max(1)),
         }
     }
 
@@ -249,33 +266,44 @@ impl<'a> Integrator<'a> {
         &self.sampler
     }
 
-    /// Radiance along a camera ray, and whether it hit a surface.
+    /// Radiance along a camera ray, and whether it hit a surface (area lights drawn
+    /// from a fixed stream: for tests and tools that trace single rays).
     pub fn camera_ray(&self, ray: &Ray, wl: &Wavelengths, counts: &mut RayCounts) -> (SampledSpectrum, bool) {
-        let s = self.camera_sample(ray, wl, counts);
+        let mut rng = SampleRng::new(0, 0, 0);
+        let s = self.camera_sample(ray, wl, &mut rng, counts);
         (s.l, s.first.is_some())
     }
 
     /// Everything the film may keep of one camera ray: its radiance, and the first
     /// surface it hit with the reflected and refracted terms there (DESIGN.md §1).
-    pub fn camera_sample(&self, ray: &Ray, wl: &Wavelengths, counts: &mut RayCounts) -> CameraSample {
-        counts.camera += 1;
+    /// `rng` is the sample's own stream (keyed by seed, pixel and sample), which the
+    /// area lights draw from.
+    pub fn camera_sample(
+        &self,
+        ray: &Ray,
+        wl: &Wavelengths,
+        rng: &mut SampleRng,
+        counts: &mut RayCounts,
+    ) -> CameraSample {
+        let cx = &mut Cx { wl, counts, rng };
+        cx.counts.camera += 1;
         let beta = SampledSpectrum::from_fn(|i| if i < wl.n { 1.0 } else { 0.0 });
-        match self.scene.accel.closest_hit_counted(ray, f32::INFINITY, counts) {
+        match self.scene.accel.closest_hit_counted(ray, f32::INFINITY, cx.counts) {
             None => CameraSample {
                 l: self.background.get(wl),
                 first: None,
             },
             Some(hit) => {
-                counts.camera_hits += 1;
+                cx.counts.camera_hits += 1;
                 // In air every surface is a real interface (never a nested one).
                 let side = self.interface(&hit, ray.d.dot(hit.ng) < 0.0, Media::AIR, wl);
                 // The terms are kept apart only when a pass needs them.
                 let (l, reflect, refract) = if self.keep_terms {
-                    let terms: Terms = self.shade(ray, &hit, side, 1, &beta, wl, Media::AIR, counts);
+                    let terms: Terms = self.shade(ray, &hit, side, 1, &beta, Media::AIR, cx);
                     (terms.total(), wl.to_xyz(&terms.reflect), wl.to_xyz(&terms.refract))
                 } else {
                     (
-                        self.shade::<SampledSpectrum>(ray, &hit, side, 1, &beta, wl, Media::AIR, counts),
+                        self.shade::<SampledSpectrum>(ray, &hit, side, 1, &beta, Media::AIR, cx),
                         [0.0; 3],
                         [0.0; 3],
                     )
@@ -310,17 +338,17 @@ impl<'a> Integrator<'a> {
         ray: &Ray,
         depth: u32,
         beta: &SampledSpectrum,
-        wl: &Wavelengths,
         media: Media,
-        counts: &mut RayCounts,
+        cx: &mut Cx,
     ) -> SampledSpectrum {
+        let wl = cx.wl;
         if (self.stop)() {
             return SampledSpectrum::ZERO;
         }
         let (mut ray, mut media) = (*ray, media);
         let mut att: Option<SampledSpectrum> = None;
         for _ in 0..MAX_CROSSINGS {
-            let hit = self.scene.accel.closest_hit_counted(&ray, f32::INFINITY, counts);
+            let hit = self.scene.accel.closest_hit_counted(&ray, f32::INFINITY, cx.counts);
             let absorbing = media
                 .top(&self.scene.materials)
                 .map(|m| &self.materials[m as usize].absorption)
@@ -339,16 +367,16 @@ impl<'a> Integrator<'a> {
             let front = ray.d.dot(hit.ng) < 0.0;
             match self.interface(&hit, front, media, wl) {
                 Side::Nested(inner) => {
-                    counts.refraction += 1;
+                    cx.counts.refraction += 1;
                     let ng = if front { hit.ng } else { -hit.ng };
                     ray = Ray::new(spawn_origin(hit.p, hit.p_error, ng, ray.d), ray.d);
                     media = inner;
                 }
                 side => {
                     return match att {
-                        None => self.shade::<SampledSpectrum>(&ray, &hit, side, depth, beta, wl, media, counts),
+                        None => self.shade::<SampledSpectrum>(&ray, &hit, side, depth, beta, media, cx),
                         Some(a) => {
-                            a * self.shade::<SampledSpectrum>(&ray, &hit, side, depth, &(*beta * a), wl, media, counts)
+                            a * self.shade::<SampledSpectrum>(&ray, &hit, side, depth, &(*beta * a), media, cx)
                         }
                     };
                 }
@@ -376,10 +404,10 @@ impl<'a> Integrator<'a> {
         side: Side,
         depth: u32,
         beta: &SampledSpectrum,
-        wl: &Wavelengths,
         media: Media,
-        counts: &mut RayCounts,
+        cx: &mut Cx,
     ) -> R {
+        let wl = cx.wl;
         let m = &self.scene.materials[hit.material as usize];
         let mt = &self.materials[hit.material as usize];
         // Orient the normals toward the incoming ray. A two-sided surface is seen from
@@ -408,10 +436,22 @@ impl<'a> Integrator<'a> {
             l += mt.ambient.get(wl);
         }
 
-        // Direct light from each source
+        // Direct light from each source; an area light is the mean of its samples
         for (light, intensity) in self.scene.lights.iter().zip(&self.lights) {
-            if let Some(inc) = light.incident(hit.p) {
-                l += self.direct(&at, m, mt, intensity, &inc, beta, wl, counts);
+            if light.is_area() {
+                let n = self.light_samples;
+                let (nx, ny) = self.light_strata;
+                let mut sum = SampledSpectrum::ZERO;
+                for k in 0..n {
+                    let u1 = ((k % nx) as f32 + cx.rng.uniform()) / nx as f32;
+                    let u2 = ((k / nx) as f32 + cx.rng.uniform()) / ny as f32;
+                    if let Some(inc) = light.sample_incident(hit.p, u1.min(ONE_BELOW), u2.min(ONE_BELOW)) {
+                        sum += self.direct(&at, m, mt, intensity, &inc, beta, cx);
+                    }
+                }
+                l += sum * (1.0 / n as f32);
+            } else if let Some(inc) = light.incident(hit.p) {
+                l += self.direct(&at, m, mt, intensity, &inc, beta, cx);
             }
         }
         let mut terms = R::local(l);
@@ -432,15 +472,15 @@ impl<'a> Integrator<'a> {
                     // A shading normal can send the mirror ray under the surface.
                     dir = reflect(ray.d, ng);
                 }
-                counts.reflection += 1;
+                cx.counts.reflection += 1;
                 let child = Ray::new(spawn_origin(hit.p, hit.p_error, ng, dir), dir);
-                terms.reflect(k_r * self.trace(&child, depth + 1, &beta_r, wl, media, counts));
+                terms.reflect(k_r * self.trace(&child, depth + 1, &beta_r, media, cx));
             }
         }
 
         // Refracted ray(s), K_T I_T
         if let Some(interface) = interface.as_ref().filter(|_| !k_t.is_zero()) {
-            terms.refract(self.refracted(&at, interface, &k_t, depth, beta, wl, counts));
+            terms.refract(self.refracted(&at, interface, &k_t, depth, beta, cx));
         }
         terms
     }
@@ -457,9 +497,9 @@ impl<'a> Integrator<'a> {
         intensity: &Tabulated,
         inc: &Incident,
         beta: &SampledSpectrum,
-        wl: &Wavelengths,
-        counts: &mut RayCounts,
+        cx: &mut Cx,
     ) -> SampledSpectrum {
+        let wl = cx.wl;
         let cos = at.ns.dot(inc.wi);
         // No shadow ray when the surface faces away from the light.
         if cos <= 0.0 || at.ng.dot(inc.wi) <= 0.0 || inc.scale <= 0.0 {
@@ -490,7 +530,7 @@ impl<'a> Integrator<'a> {
         if f.is_zero() {
             return SampledSpectrum::ZERO;
         }
-        let s_l = self.shadow(at, inc, beta, wl, counts);
+        let s_l = self.shadow(at, inc, beta, cx);
         if s_l.is_zero() {
             return SampledSpectrum::ZERO;
         }
@@ -504,10 +544,10 @@ impl<'a> Integrator<'a> {
         at: &Local,
         inc: &Incident,
         beta: &SampledSpectrum,
-        wl: &Wavelengths,
-        counts: &mut RayCounts,
+        cx: &mut Cx,
     ) -> SampledSpectrum {
-        counts.shadow += 1;
+        let wl = cx.wl;
+        cx.counts.shadow += 1;
         let origin = spawn_origin(at.hit.p, at.hit.p_error, at.ng, inc.wi);
         let tmax = if inc.distance.is_finite() {
             inc.distance * (1.0 - SHADOW_EPSILON)
@@ -521,7 +561,7 @@ impl<'a> Integrator<'a> {
         let reached = self
             .scene
             .accel
-            .shadow(&Ray::new(origin, inc.wi), tmax, counts, |mat, c| {
+            .shadow(&Ray::new(origin, inc.wi), tmax, cx.counts, |mat, c| {
                 let m = &materials[mat as usize];
                 if m.is_opaque() {
                     return crate::accel::Crossing::Stop;

@@ -321,6 +321,22 @@ fn light(ctx: &Ctx, def: &LightDef) -> Result<Light, String> {
         LightKind::Directional => LightShape::Directional {
             to_light: -unit(need(&def.direction, "direction")?, "direction")?,
         },
+        LightKind::Sphere => LightShape::Sphere {
+            center: need(&def.position, "position")?,
+            radius: def.radius.ok_or("a sphere light needs `radius`")?.0 as f32,
+        },
+        LightKind::Rectangle => {
+            let [u, v] = def.edges.as_ref().ok_or("a rectangle light needs `edges`, its two edge vectors")?;
+            let (u, v) = (vec3(u), vec3(v));
+            let normal = crate::geometry::unit(u.cross(v))
+                .ok_or("a rectangle light's two edges must be non-zero and not parallel")?;
+            LightShape::Rectangle {
+                center: need(&def.position, "position")?,
+                u,
+                v,
+                normal,
+            }
+        }
         LightKind::Spot => {
             let cutoff = def.cutoff.ok_or("a spot light needs `cutoff` (degrees)")?.0;
             if cutoff > 180.0 {

@@ -147,6 +147,8 @@ pub enum LightKind {
     Point,
     Directional,
     Spot,
+    Sphere,
+    Rectangle,
 }
 
 #[derive(Debug, Deserialize)]
@@ -164,6 +166,10 @@ pub struct LightDef {
     pub cutoff: Option<NonNegative>,
     /// Spot: the exponent of cos(angle from the axis).
     pub dropoff: Option<NonNegative>,
+    /// Sphere: its radius.
+    pub radius: Option<Positive>,
+    /// Rectangle: its two full edges, from its centre at `position`.
+    pub edges: Option<[Vec3Def; 2]>,
 }
 
 /// `"inverse_square"` or `{ constant = ca, linear = la, quadratic = qa }`.

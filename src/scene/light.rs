@@ -1,5 +1,14 @@
-//! Lights: point, directional and spot, each with an intensity spectrum I_L and an
-//! optional ambient spectrum I_L^A.
+//! Lights: point, directional and spot, and two area lights, sphere and rectangle,
+//! each with an intensity spectrum I_L and an optional ambient spectrum I_L^A.
+//!
+//! An area light is its intensity spread over its shape: each shading point averages
+//! `--light-samples` point lights of intensity I_L placed on it, each with its own
+//! shadow ray, so its shadows are soft. A sphere is sampled uniformly in the solid
+//! angle it fills as seen from the shading point (its visible cap); a rectangle
+//! uniformly over its area, emitting from the side its normal (edge u × edge v)
+//! faces, with Lambert's cosine there. The samples are stratified: an n × m grid
+//! over the two sample dimensions, jittered by the camera sample's own random
+//! stream. Area lights are not seen by camera rays.
 //!
 //! Scene syntax:
 //! ```toml
@@ -31,6 +40,17 @@ pub enum LightShape {
         axis: Vec3A,
         cos_cutoff: f32,
         dropoff: f32,
+    },
+    Sphere {
+        center: Vec3A,
+        radius: f32,
+    },
+    /// The rectangle `center + s·u + t·v`, s and t in [−½, ½], facing `normal`.
+    Rectangle {
+        center: Vec3A,
+        u: Vec3A,
+        v: Vec3A,
+        normal: Vec3A,
     },
 }
 
@@ -75,10 +95,76 @@ pub struct Incident {
 }
 
 impl Light {
-    /// What this light sends toward `p`, or None where it sends nothing.
+    /// Whether the light has an area (and is sampled `--light-samples` times).
+    pub fn is_area(&self) -> bool {
+        matches!(self.shape, LightShape::Sphere { .. } | LightShape::Rectangle { .. })
+    }
+
+    /// What the point of an area light chosen by `(u1, u2)` in [0, 1)² sends toward
+    /// `p`; for a light with no area, [`Light::incident`].
+    #[inline]
+    pub fn sample_incident(&self, p: Vec3A, u1: f32, u2: f32) -> Option<Incident> {
+        match &self.shape {
+            LightShape::Sphere { center, radius } => {
+                let to_c = (*center - p).as_dvec3();
+                let dc = to_c.length();
+                let r = *radius as f64;
+                if dc <= r {
+                    // Inside the light: it shines from its centre.
+                    return self.from_point(p, *center);
+                }
+                // A direction uniform in the cone the sphere fills, about its axis.
+                let axis = to_c / dc;
+                let sin2_max = (r / dc) * (r / dc);
+                let cos_max = (1.0 - sin2_max).max(0.0).sqrt();
+                // 1 − cos θ, kept accurate for small cones.
+                let one_minus = u1 as f64 * sin2_max / (1.0 + cos_max);
+                let cos_t = 1.0 - one_minus;
+                let sin_t = (one_minus * (2.0 - one_minus)).max(0.0).sqrt();
+                let phi = std::f64::consts::TAU * u2 as f64;
+                let (e1, e2) = axis.any_orthonormal_pair();
+                let w = axis * cos_t + (e1 * phi.cos() + e2 * phi.sin()) * sin_t;
+                // The near side of the sphere along w.
+                let b = dc * cos_t;
+                let t = b - (r * r - dc * dc * sin_t * sin_t).max(0.0).sqrt();
+                let d = t.max(0.0) as f32;
+                Some(Incident {
+                    wi: w.as_vec3a(),
+                    distance: d,
+                    scale: self.falloff.factor(d),
+                })
+            }
+            LightShape::Rectangle { center, u, v, normal } => {
+                let q = *center + *u * (u1 - 0.5) + *v * (u2 - 0.5);
+                let inc = self.from_point(p, q)?;
+                let cos_l = -inc.wi.dot(*normal);
+                (cos_l > 0.0).then(|| Incident {
+                    scale: inc.scale * cos_l,
+                    ..inc
+                })
+            }
+            _ => self.incident(p),
+        }
+    }
+
+    /// A point light at `q` seen from `p`.
+    #[inline]
+    fn from_point(&self, p: Vec3A, q: Vec3A) -> Option<Incident> {
+        let v = q - p;
+        let d = v.length();
+        (d > 0.0).then(|| Incident {
+            wi: v / d,
+            distance: d,
+            scale: self.falloff.factor(d),
+        })
+    }
+
+    /// What this light sends toward `p`, or None where it sends nothing. An area
+    /// light answers for its centre.
     #[inline]
     pub fn incident(&self, p: Vec3A) -> Option<Incident> {
         match &self.shape {
+            LightShape::Sphere { center, .. } | LightShape::Rectangle { center, .. } => self.from_point(p, *center),
             LightShape::Directional { to_light } => Some(Incident {
                 wi: *to_light,
                 distance: f32::INFINITY,
