@@ -33,3 +33,4 @@ pub mod scene;
 pub mod settings;
 pub mod spectrum;
 pub mod stats;
+pub mod texture;

@@ -2,14 +2,13 @@
 //! the reflected and refracted rays (Fresnel in physical mode), and refraction by
 //! Snell's law per wavelength under the dispersion strategy (docs/dispersion.md).
 
-use super::{DISPERSION, Integrator, Local, MaterialTables};
+use super::{Cx, DISPERSION, Integrator, Local, MaterialTables, Slot};
 use crate::geometry::{Ray, SurfaceHit, spawn_origin};
 use crate::media::Media;
 use crate::optics::{cos_transmitted, fresnel_dielectric, refract_shaded};
 use crate::options::Dispersion;
 use crate::options::ShadingMode;
 use crate::spectrum::{MAX_WAVELENGTHS, SampledSpectrum, Wavelengths};
-use super::Cx;
 use glam::Vec3A;
 
 /// What a ray meets at a surface, as a medium boundary.
@@ -71,18 +70,18 @@ impl Integrator<'_> {
     ) -> (SampledSpectrum, SampledSpectrum) {
         let k_t = match interface {
             None => SampledSpectrum::ZERO,
-            Some(_) => mt.transmission.get(wl),
+            Some(_) => at.tinted(Slot::Transmission, mt.transmission.get(wl)),
         };
         match (self.mode, interface) {
             (ShadingMode::Classic, _) => {
                 let k_s = if mt.specular.is_zero() {
                     SampledSpectrum::ZERO
                 } else {
-                    mt.specular.get(wl)
+                    at.tinted(Slot::Specular, mt.specular.get(wl))
                 };
                 (k_s, k_t)
             }
-            (ShadingMode::Physical, None) => (mt.specular.get(wl), k_t),
+            (ShadingMode::Physical, None) => (at.tinted(Slot::Specular, mt.specular.get(wl)), k_t),
             (ShadingMode::Physical, Some(i)) => {
                 // Fresnel's F, or 1 where no refracted ray can leave: the shading
                 // normal may allow one that the geometric side does not

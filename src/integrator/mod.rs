@@ -69,6 +69,8 @@ pub struct Integrator<'a> {
     stop: &'a (dyn Fn() -> bool + Sync),
     /// Whether camera samples carry the reflected and refracted terms' XYZ.
     keep_terms: bool,
+    /// The RGB upsampling's three basis spectra, for texels.
+    basis: [Tabulated; 3],
     /// Points per area light per shading point, and their strata.
     light_samples: u32,
     light_strata: (u32, u32),
@@ -88,6 +90,21 @@ struct MaterialTables {
     /// Beer–Lambert σ_a per unit length.
     absorption: Tabulated,
     ior: TabulatedIor,
+    /// Textures multiplying K_A, K_D, K_S, K_T, and whether there is any.
+    textures: [Option<std::sync::Arc<crate::texture::Texture>>; 4],
+    textured: bool,
+}
+
+/// A textured surface's texel spectra at one hit, for K_A, K_D, K_S and K_T.
+type Tints = [Option<SampledSpectrum>; 4];
+
+/// Which reflectance a texture multiplies.
+#[derive(Clone, Copy)]
+enum Slot {
+    Ambient = 0,
+    Diffuse = 1,
+    Specular = 2,
+    Transmission = 3,
 }
 
 /// The geometry of one shading point, normals turned toward the incoming ray.
@@ -97,6 +114,19 @@ struct Local<'h> {
     d: Vec3A,
     ng: Vec3A,
     ns: Vec3A,
+    /// The texel spectra here, when the material is textured.
+    tints: Option<&'h Tints>,
+}
+
+impl Local<'_> {
+    /// A reflectance times its texture's texel here, if it has one.
+    #[inline(always)]
+    fn tinted(&self, slot: Slot, s: SampledSpectrum) -> SampledSpectrum {
+        match self.tints.and_then(|t| t[slot as usize].as_ref()) {
+            None => s,
+            Some(t) => s * *t,
+        }
+    }
 }
 
 /// One shading point's radiance in the parts the film can keep apart.
@@ -223,8 +253,11 @@ impl<'a> Integrator<'a> {
                 transmission: tab(&m.transmission),
                 absorption: tab(&m.absorption),
                 ior: TabulatedIor::new(&m.ior, &sampler),
+                textures: m.textures.clone(),
+                textured: m.textures.iter().any(Option::is_some),
             })
             .collect();
+        let basis = crate::spectrum::rgb_basis().clone().map(|b| Tabulated::new(&b, &sampler));
         let lights = scene.lights.iter().map(|l| tab(&l.intensity)).collect();
         let background = tab(&scene.background);
         Integrator {
@@ -240,6 +273,7 @@ impl<'a> Integrator<'a> {
             background,
             stop: &|| false,
             keep_terms: false,
+            basis,
             light_samples: settings.light_samples.max(1),
             light_strata: crate::sampler::strata(settings.light_samples.max(1)),
         }
@@ -385,6 +419,24 @@ impl<'a> Integrator<'a> {
         SampledSpectrum::ZERO
     }
 
+    /// The texel spectra of a textured material at `uv`: each texel's RGB upsampled as
+    /// an RGB reflectance is, from the basis spectra tabulated for this packet.
+    #[inline(never)]
+    fn tints(&self, mt: &MaterialTables, uv: glam::Vec2, wl: &Wavelengths) -> Tints {
+        mt.textures.each_ref().map(|t| {
+            let rgb = t.as_ref()?.rgb(uv);
+            if rgb[0] == rgb[1] && rgb[1] == rgb[2] {
+                // The basis sums to one: greys are constant.
+                return Some(SampledSpectrum::splat(rgb[0].clamp(0.0, 1.0)));
+            }
+            let [w0, w1, w2] = crate::spectrum::rgb_basis_weights(rgb);
+            let (b0, b1, b2) = (self.basis[0].get(wl), self.basis[1].get(wl), self.basis[2].get(wl));
+            Some(SampledSpectrum::from_fn(|i| {
+                (w0 * b0.0[i] + w1 * b1.0[i] + w2 * b2.0[i]).clamp(0.0, 1.0)
+            }))
+        })
+    }
+
     /// A child whose throughput is below the cutoff at every wavelength is not cast.
     #[inline]
     fn worth_tracing(&self, beta: &SampledSpectrum) -> bool {
@@ -415,7 +467,19 @@ impl<'a> Integrator<'a> {
         let front = ray.d.dot(hit.ng) < 0.0;
         let entering = front || m.two_sided;
         let (ng, ns) = if front { (hit.ng, hit.ns) } else { (-hit.ng, -hit.ns) };
-        let at = Local { hit, d: ray.d, ng, ns };
+        let tints: Tints;
+        let at = Local {
+            hit,
+            d: ray.d,
+            ng,
+            ns,
+            tints: if mt.textured {
+                tints = self.tints(mt, hit.uv, wl);
+                Some(&tints)
+            } else {
+                None
+            },
+        };
 
         // The media on the two sides of a transmissive surface (never a nested one:
         // `trace` goes on through those).
@@ -433,7 +497,7 @@ impl<'a> Integrator<'a> {
 
         // Ambient light, Σ_L K_A I_L^A (the lights' ambient spectra, summed at load)
         if !mt.ambient.is_zero() {
-            l += mt.ambient.get(wl);
+            l += at.tinted(Slot::Ambient, mt.ambient.get(wl));
         }
 
         // Direct light from each source; an area light is the mean of its samples
@@ -522,10 +586,10 @@ impl<'a> Integrator<'a> {
         };
         let mut f = SampledSpectrum::ZERO;
         if has_d {
-            f += mt.diffuse.get(wl) * kd;
+            f += at.tinted(Slot::Diffuse, mt.diffuse.get(wl)) * kd;
         }
         if has_s && ks > 0.0 {
-            f += mt.specular.get(wl) * ks;
+            f += at.tinted(Slot::Specular, mt.specular.get(wl)) * ks;
         }
         if f.is_zero() {
             return SampledSpectrum::ZERO;

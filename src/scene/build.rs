@@ -28,8 +28,9 @@ struct Ctx<'a> {
     text: &'a str,
     path: &'a Path,
     base: &'a Path,
-    /// Every file read on the way (meshes, spectrum tables).
+    /// Every file read on the way (meshes, spectrum tables, textures).
     inputs: std::cell::RefCell<Vec<PathBuf>>,
+    textures: std::cell::RefCell<crate::texture::TextureCache>,
 }
 
 impl Ctx<'_> {
@@ -59,6 +60,7 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
         path,
         base,
         inputs: Default::default(),
+        textures: Default::default(),
     };
     // Parse and type-check the file
     let file: SceneFile = toml::from_str(text).map_err(|e| SceneError::Syntax {
@@ -166,6 +168,7 @@ pub fn parse_spectrum(text: &str, kind: SpectrumKind, base: &Path) -> Result<Spe
         path: Path::new("<spectrum>"),
         base,
         inputs: Default::default(),
+        textures: Default::default(),
     };
     spectrum(&ctx, &one.s, kind)
 }
@@ -256,9 +259,31 @@ pub fn parse_spectrum_csv(text: &str, path: &Path) -> Result<Vec<(f64, f64)>, St
     Ok(samples)
 }
 
+fn texture(ctx: &Ctx, def: &Option<toml::Spanned<TextureDef>>) -> Result<Option<std::sync::Arc<crate::texture::Texture>>, String> {
+    let Some(def) = def else {
+        return Ok(None);
+    };
+    Ok(Some(match def.get_ref() {
+        TextureDef::File(name) => ctx.textures.borrow_mut().image(&ctx.resolve(name))?,
+        TextureDef::Checker(c) => std::sync::Arc::new(crate::texture::Texture::Checker {
+            squares: glam::Vec2::new(c.checker[0].0 as f32, c.checker[1].0 as f32),
+            even: c.even.map(|v| v.0 as f32),
+            odd: c.odd.map(|v| v.0 as f32),
+        }),
+    }))
+}
+
 fn material(ctx: &Ctx, def: &MaterialDef) -> Result<Material, String> {
-    let refl = |d: &Option<SpectrumDef>, what: &str| match d {
+    let textures = [
+        texture(ctx, &def.ambient_texture).map_err(|m| format!("ambient_texture: {m}"))?,
+        texture(ctx, &def.diffuse_texture).map_err(|m| format!("diffuse_texture: {m}"))?,
+        texture(ctx, &def.specular_texture).map_err(|m| format!("specular_texture: {m}"))?,
+        texture(ctx, &def.transmission_texture).map_err(|m| format!("transmission_texture: {m}"))?,
+    ];
+    // A texture with no reflectance to multiply multiplies 1.
+    let refl = |d: &Option<SpectrumDef>, what: &str, slot: usize| match d {
         Some(d) => spectrum(ctx, d, SpectrumKind::Reflectance).map_err(|m| format!("{what}: {m}")),
+        None if textures[slot].is_some() => Ok(Spectrum::Constant(1.0)),
         None => Ok(Spectrum::ZERO),
     };
     Ok(Material {
@@ -267,15 +292,16 @@ fn material(ctx: &Ctx, def: &MaterialDef) -> Result<Material, String> {
             Some(d) => spectrum(ctx, d, SpectrumKind::Illuminant).map_err(|m| format!("emission: {m}"))?,
             None => Spectrum::ZERO,
         },
-        ambient: refl(&def.ambient, "ambient")?,
-        diffuse: refl(&def.diffuse, "diffuse")?,
-        specular: refl(&def.specular, "specular")?,
+        ambient: refl(&def.ambient, "ambient", 0)?,
+        diffuse: refl(&def.diffuse, "diffuse", 1)?,
+        specular: refl(&def.specular, "specular", 2)?,
         exponent: def.exponent.map_or(1.0, |e| e.0) as f32,
-        transmission: refl(&def.transmission, "transmission")?,
+        transmission: refl(&def.transmission, "transmission", 3)?,
         ior: def.ior.as_ref().map_or(Ior::Constant(1.0), |i| i.0.clone()),
         two_sided: false,
         absorption: absorption(ctx, def)?,
         priority: def.priority.unwrap_or(0),
+        textures: textures.clone(),
     })
 }
 

@@ -139,6 +139,28 @@ pub struct MaterialDef {
     pub transmittance: Option<SpectrumDef>,
     pub transmittance_distance: Option<Positive>,
     pub priority: Option<i32>,
+    /// Textures multiplying the reflectances (src/texture.rs).
+    pub ambient_texture: Option<Spanned<TextureDef>>,
+    pub diffuse_texture: Option<Spanned<TextureDef>>,
+    pub specular_texture: Option<Spanned<TextureDef>>,
+    pub transmission_texture: Option<Spanned<TextureDef>>,
+}
+
+/// An image file, or `{ checker = [nu, nv], even = [r, g, b], odd = [r, g, b] }`.
+#[derive(Debug, Deserialize)]
+#[serde(untagged, expecting = "a texture: an image file name, or { checker = [nu, nv], even = [r, g, b], odd = [r, g, b] }")]
+pub enum TextureDef {
+    File(String),
+    Checker(CheckerDef),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckerDef {
+    /// Squares across u and v.
+    pub checker: [Positive; 2],
+    pub even: [NonNegative; 3],
+    pub odd: [NonNegative; 3],
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]

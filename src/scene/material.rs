@@ -39,6 +39,8 @@ pub struct Material {
     pub absorption: Spectrum,
     /// Which medium wins where media overlap (src/media.rs); higher wins.
     pub priority: i32,
+    /// Textures multiplying K_A, K_D, K_S and K_T, in that order (src/texture.rs).
+    pub textures: [Option<std::sync::Arc<crate::texture::Texture>>; 4],
 }
 
 impl Material {

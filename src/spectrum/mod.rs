@@ -18,7 +18,7 @@ mod tabulated;
 pub use blackbody::planck;
 pub use density::{Emitters, SCENE_WEIGHTS, WavelengthDensity};
 pub(crate) use interpolate::linear as interpolate_linear;
-pub use rgb::{rgb_illuminant, rgb_reflectance, rgb_unbounded};
+pub use rgb::{rgb_basis, rgb_basis_weights, rgb_illuminant, rgb_reflectance, rgb_unbounded};
 pub use sampled::{
     JITTER_LEVELS, MAX_WAVELENGTHS, SampledSpectrum, WavelengthSampler, WavelengthSampling, Wavelengths, cmf_at,
 };

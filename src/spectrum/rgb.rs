@@ -64,6 +64,18 @@ fn weights_from_rgb() -> &'static DMat3 {
     })
 }
 
+/// The three basis spectra r(λ), g(λ), b(λ).
+pub fn rgb_basis() -> &'static [Spectrum; 3] {
+    basis()
+}
+
+/// The weights of the basis spectra for a linear sRGB colour: the reflectance is
+/// `Σ w_k basis_k(λ)`, clamped to [0, 1] ([`rgb_reflectance`]).
+pub fn rgb_basis_weights(rgb: [f32; 3]) -> [f32; 3] {
+    let w = *weights_from_rgb() * DVec3::new(rgb[0] as f64, rgb[1] as f64, rgb[2] as f64);
+    [w.x as f32, w.y as f32, w.z as f32]
+}
+
 /// `r·r(λ) + g·g(λ) + b·b(λ)` with the calibrated weights, clamped to `[0, max]`.
 fn upsample(rgb: [f32; 3], max: f64) -> Spectrum {
     if rgb[0] == rgb[1] && rgb[1] == rgb[2] {

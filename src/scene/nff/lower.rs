@@ -141,5 +141,6 @@ fn material(s: &Surface) -> Material {
         two_sided: s.t == 0.0,
         absorption: Spectrum::ZERO,
         priority: 0,
+        textures: Default::default(),
     }
 }
