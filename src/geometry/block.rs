@@ -59,6 +59,10 @@ impl Shape for Block {
         (-self.half, self.half)
     }
 
+    fn inside(&self, p: DVec3) -> bool {
+        p.abs().cmple(self.half).all()
+    }
+
     fn detail(&self) -> f64 {
         self.half.min_element()
     }

@@ -129,6 +129,12 @@ impl Shape for Frustum {
         (DVec3::new(-r, -h, -r), DVec3::new(r, h, r))
     }
 
+    fn inside(&self, p: DVec3) -> bool {
+        let (k, rm) = self.slope();
+        let r = rm + k * p.y;
+        p.y.abs() <= self.half_height && p.x * p.x + p.z * p.z <= r * r
+    }
+
     fn detail(&self) -> f64 {
         self.half_height.min(self.r0.max(self.r1))
     }

@@ -7,6 +7,7 @@
 
 mod block;
 mod cone;
+mod csg;
 mod cylinder;
 mod mesh;
 mod object_space;
@@ -19,6 +20,7 @@ mod triangle;
 
 pub use block::Block;
 pub use cone::Cone;
+pub use csg::{Csg, CsgChild, CsgOp};
 pub use cylinder::Frustum;
 pub use mesh::{MeshData, MeshError, load_obj, read_obj};
 pub use object_space::ObjectSpace;
@@ -144,6 +146,8 @@ pub enum Primitive {
     Solid(Box<Solid>),
     /// A scene stored once and placed by a transform (a two-level BVH).
     Instance(Box<Instance>),
+    /// A union, intersection or difference of solids.
+    Csg(Box<Csg>),
 }
 
 impl Primitive {
@@ -153,7 +157,8 @@ impl Primitive {
             Primitive::Triangle(t) => t.material,
             Primitive::Cone(c) => c.material,
             Primitive::Solid(s) => s.material,
-            Primitive::Instance(_) => 0,
+            // Each crossing of these carries its own part's material.
+            Primitive::Instance(_) | Primitive::Csg(_) => 0,
         }
     }
 
@@ -166,6 +171,7 @@ impl Primitive {
             Primitive::Cone(c) => c.intersect(&r.ray, tmax).map(Hit::at),
             Primitive::Solid(s) => s.intersect(&r.ray, tmax).map(Hit::at),
             Primitive::Instance(i) => i.intersect(&r.ray, tmax, counts).map(Hit::Surface),
+            Primitive::Csg(c) => c.intersect(&r.ray, tmax).map(Hit::at),
         }
     }
 
@@ -181,6 +187,7 @@ impl Primitive {
             Primitive::Sphere(s) => s.surface(&r.ray, t),
             Primitive::Cone(c) => c.surface(&r.ray, t),
             Primitive::Solid(s) => s.surface(&r.ray, t),
+            Primitive::Csg(c) => c.surface(&r.ray, t),
             Primitive::Instance(_) => unreachable!("an instance's hit is its surface"),
         }
     }
@@ -215,6 +222,7 @@ impl Primitive {
             }
             Primitive::Solid(s) => s.crossings(&r.ray, tmax, &mut |c| visit(m, c)),
             Primitive::Instance(i) => i.crossings(&r.ray, tmax, counts, visit),
+            Primitive::Csg(c) => c.crossings(&r.ray, tmax, visit),
         }
     }
 
@@ -230,6 +238,7 @@ impl Primitive {
             Primitive::Solid(s) => (s.shape.name(), s.detail(), far),
             // An instance's own primitives were checked when its scene was built.
             Primitive::Instance(_) => ("instance", f32::INFINITY, far),
+            Primitive::Csg(_) => ("csg", (hi - lo).min_element() * 0.5, far),
             Primitive::Triangle(t) => {
                 let [a, b, c] = t.p;
                 (
@@ -248,6 +257,7 @@ impl Primitive {
             Primitive::Cone(c) => c.bounds(),
             Primitive::Solid(s) => s.bounds(),
             Primitive::Instance(i) => i.bounds(),
+            Primitive::Csg(c) => c.bounds(),
         }
     }
 }

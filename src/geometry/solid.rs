@@ -33,6 +33,8 @@ pub trait Shape {
     fn project(&self, p: DVec3) -> (DVec3, DVec3, Vec2);
     /// The object-space box.
     fn bounds(&self) -> (DVec3, DVec3);
+    /// Whether an object-space point is inside (or on) the solid.
+    fn inside(&self, p: DVec3) -> bool;
     /// The smallest feature (for the precision warning), in object units.
     fn detail(&self) -> f64;
 }
@@ -137,6 +139,12 @@ impl Solid {
 
     pub fn bounds(&self) -> (Vec3A, Vec3A) {
         self.bounds
+    }
+
+    /// Whether world point `p` is inside (or on) the solid.
+    pub fn inside(&self, p: Vec3A) -> bool {
+        let (o, _) = self.space.ray(&Ray::new(p, Vec3A::X));
+        self.shape.shape().inside(o)
     }
 
     /// The smallest feature in world units (an estimate: the object-space feature

@@ -123,6 +123,15 @@ impl Sphere {
         a.or(b).map(|c| c.t)
     }
 
+    /// Whether `p` is inside (or on) the sphere.
+    pub fn inside(&self, p: Vec3A) -> bool {
+        let q = match &self.transform {
+            None => p,
+            Some(tf) => tf.object_from_world.transform_point3a(p),
+        };
+        (q - self.center).length_squared() <= self.radius * self.radius
+    }
+
     /// The surface at distance `t` along `ray`.
     pub fn surface(&self, ray: &Ray, t: f32) -> SurfaceHit {
         let (o, d, scale) = self.local_ray(ray);

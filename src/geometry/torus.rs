@@ -221,6 +221,10 @@ impl Shape for Torus {
         (DVec3::new(-r, -self.tube, -r), DVec3::new(r, self.tube, r))
     }
 
+    fn inside(&self, p: DVec3) -> bool {
+        self.g(p) <= 0.0
+    }
+
     fn detail(&self) -> f64 {
         self.tube
     }
