@@ -125,16 +125,20 @@ impl Csg {
     }
 
     /// The crossings of the combined solid in `(0, tmax)`, in order, each with the
-    /// child it lies on.
+    /// child it lies on. Whether the ray starts inside a child is read off the
+    /// child's own first crossing beyond 0 (a way out means inside), not a point
+    /// test, whose rounding could disagree with the crossings for a ray that starts
+    /// a hair off the child's surface.
     fn walk(&self, ray: &Ray, tmax: f32) -> Vec<(Cross, usize)> {
         let mut all: Vec<(Cross, usize)> = Vec::new();
         let mut each = Vec::new();
         let mut states = Vec::with_capacity(self.children.len());
         for (i, c) in self.children.iter().enumerate() {
             each.clear();
-            c.crossings(ray, tmax, &mut each);
-            all.extend(each.iter().map(|x| (*x, i)));
-            states.push(c.inside(ray.o));
+            c.crossings(ray, f32::INFINITY, &mut each);
+            each.sort_by(|a, b| a.t.total_cmp(&b.t));
+            states.push(each.first().is_some_and(|x| !x.entering));
+            all.extend(each.iter().filter(|x| x.t < tmax).map(|x| (*x, i)));
         }
         all.sort_by(|a, b| a.0.t.total_cmp(&b.0.t));
         let mut out = Vec::new();

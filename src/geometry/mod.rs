@@ -20,7 +20,7 @@ mod triangle;
 
 pub use block::Block;
 pub use cone::Cone;
-pub use csg::{Csg, CsgChild, CsgOp};
+pub use csg::{Csg, CsgChild, CsgOp, MAX_CSG_CHILDREN};
 pub use cylinder::Frustum;
 pub use mesh::{MeshData, MeshError, load_obj, read_obj};
 pub use object_space::ObjectSpace;

@@ -62,7 +62,7 @@ pub struct Integrator<'a> {
     /// The packets this render draws, and every scene spectrum tabulated over them.
     sampler: WavelengthSampler,
     materials: Vec<MaterialTables>,
-    lights: Vec<Tabulated>,
+    lights: Vec<LightTables>,
     background: Tabulated,
     /// Read before every ray: true stops the render (Ctrl-C), so that one pixel whose
     /// ray tree is exponential does not hold the render up.
@@ -93,6 +93,12 @@ struct MaterialTables {
     /// Textures multiplying K_A, K_D, K_S, K_T, and whether there is any.
     textures: [Option<std::sync::Arc<crate::texture::Texture>>; 4],
     textured: bool,
+}
+
+/// A light's spectra, tabulated: I_L, and the specular colour when it has its own.
+struct LightTables {
+    intensity: Tabulated,
+    specular: Option<Tabulated>,
 }
 
 /// A textured surface's texel spectra at one hit, for K_A, K_D, K_S and K_T.
@@ -258,7 +264,14 @@ impl<'a> Integrator<'a> {
             })
             .collect();
         let basis = crate::spectrum::rgb_basis().clone().map(|b| Tabulated::new(&b, &sampler));
-        let lights = scene.lights.iter().map(|l| tab(&l.intensity)).collect();
+        let lights = scene
+            .lights
+            .iter()
+            .map(|l| LightTables {
+                intensity: tab(&l.intensity),
+                specular: l.specular.as_ref().map(tab),
+            })
+            .collect();
         let background = tab(&scene.background);
         Integrator {
             scene,
@@ -558,7 +571,7 @@ impl<'a> Integrator<'a> {
         at: &Local,
         m: &Material,
         mt: &MaterialTables,
-        intensity: &Tabulated,
+        light: &LightTables,
         inc: &Incident,
         beta: &SampledSpectrum,
         cx: &mut Cx,
@@ -588,17 +601,26 @@ impl<'a> Integrator<'a> {
         if has_d {
             f += at.tinted(Slot::Diffuse, mt.diffuse.get(wl)) * kd;
         }
+        // A light with its own specular colour lights the highlight with it.
+        let mut f_s = SampledSpectrum::ZERO;
         if has_s && ks > 0.0 {
-            f += at.tinted(Slot::Specular, mt.specular.get(wl)) * ks;
+            let s = at.tinted(Slot::Specular, mt.specular.get(wl)) * ks;
+            match &light.specular {
+                None => f += s,
+                Some(i_s) => f_s = s * i_s.get(wl),
+            }
         }
-        if f.is_zero() {
+        if f.is_zero() && f_s.is_zero() {
             return SampledSpectrum::ZERO;
         }
         let s_l = self.shadow(at, inc, beta, cx);
         if s_l.is_zero() {
             return SampledSpectrum::ZERO;
         }
-        f * intensity.get(wl) * s_l * inc.scale
+        match light.specular {
+            None => f * light.intensity.get(wl) * s_l * inc.scale,
+            Some(_) => (f * light.intensity.get(wl) + f_s) * s_l * inc.scale,
+        }
     }
 
     /// S_L: the product of K_T over every surface between the point and the light,

@@ -406,6 +406,7 @@ fn light(ctx: &Ctx, def: &LightDef) -> Result<Light, String> {
     Ok(Light {
         shape,
         intensity: spectrum(ctx, &def.intensity, SpectrumKind::Illuminant).map_err(|m| format!("intensity: {m}"))?,
+        specular: None,
         ambient: match &def.ambient {
             Some(a) => spectrum(ctx, a, SpectrumKind::Illuminant).map_err(|m| format!("ambient: {m}"))?,
             None => Spectrum::ZERO,

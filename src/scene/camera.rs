@@ -44,6 +44,11 @@ impl Camera {
         })
     }
 
+    /// The unit view direction.
+    pub fn forward(&self) -> Vec3A {
+        self.forward
+    }
+
     /// The same camera at another resolution.
     pub fn with_resolution(&self, width: u32, height: u32) -> Camera {
         Camera {

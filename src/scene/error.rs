@@ -32,7 +32,7 @@ pub enum SceneError {
     #[error(transparent)]
     Read(#[from] crate::input::InputError),
     /// A file that is not in a format snell reads.
-    #[error("{}: {why}; snell reads TOML scenes (.toml, docs/scene-format.md) and NFF scenes (.nff)", path.display())]
+    #[error("{}: {why}; snell reads TOML scenes (.toml, docs/scene-format.md), NFF scenes (.nff) and the course's .ray scenes (.ray)", path.display())]
     Unsupported { path: PathBuf, why: String },
     /// The file is not valid TOML, or a value has the wrong type or range.
     #[error("{}:{at}: {message}", path.display())]

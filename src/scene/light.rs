@@ -80,7 +80,10 @@ impl Falloff {
 #[derive(Clone, Debug)]
 pub struct Light {
     pub shape: LightShape,
+    /// I_L: what lights the diffuse term, and the highlight unless `specular` is set.
     pub intensity: Spectrum,
+    /// The highlight's own I_L (a `.ray` light's specular colour).
+    pub specular: Option<Spectrum>,
     pub ambient: Spectrum,
     pub falloff: Falloff,
 }

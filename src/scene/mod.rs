@@ -9,6 +9,7 @@ pub mod file;
 mod light;
 mod material;
 pub mod nff;
+mod ray;
 mod words;
 
 pub use build::{SpectrumKind, parse_spectrum, parse_spectrum_csv};
@@ -67,6 +68,8 @@ pub enum Format {
     Toml,
     /// Eric Haines' Neutral File Format, as the SPD scenes are written.
     Nff,
+    /// The JHU ray-tracing course's `.ray` files (dialects V2 to V4).
+    Ray,
 }
 
 impl Format {
@@ -76,13 +79,14 @@ impl Format {
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
         if ext.eq_ignore_ascii_case("nff") {
             Ok(Format::Nff)
+        } else if ext.eq_ignore_ascii_case("ray") {
+            Ok(Format::Ray)
         } else if ext.eq_ignore_ascii_case("toml") {
             Ok(Format::Toml)
         } else {
             Err(SceneError::Unsupported {
                 path: path.to_owned(),
                 why: match ext.to_ascii_lowercase().as_str() {
-                    "ray" => "the .ray format is not read yet".into(),
                     "" => "the file has no extension".into(),
                     e => format!("the .{e} extension is not a scene format"),
                 },
@@ -178,6 +182,7 @@ impl Scene {
         let mut scene = match format {
             Format::Toml => build::build(text, path, base),
             Format::Nff => nff::parse(text, path),
+            Format::Ray => ray::parse(text, path),
         }?;
         scene.times.input = start.elapsed().saturating_sub(scene.times.setup);
         Ok(scene)
@@ -186,7 +191,10 @@ impl Scene {
     /// Every spectrum the scene emits: light intensities and ambients, emissive
     /// materials, the background. The wavelength density is built from these.
     pub fn emitters(&self) -> impl Iterator<Item = &Spectrum> {
-        let lights = self.lights.iter().flat_map(|l| [&l.intensity, &l.ambient]);
+        let lights = self
+            .lights
+            .iter()
+            .flat_map(|l| [Some(&l.intensity), Some(&l.ambient), l.specular.as_ref()].into_iter().flatten());
         let materials = self.materials.iter().map(|m| &m.emission);
         lights.chain(materials).chain(std::iter::once(&self.background))
     }

@@ -18,6 +18,7 @@ pub(super) fn lower(nff: Nff, path: &Path) -> Result<Scene, SceneError> {
         .map(|l| Light {
             shape: LightShape::Point { position: l.position },
             intensity: rgb_illuminant(l.rgb).scaled(level),
+            specular: None,
             ambient: Spectrum::ZERO,
             falloff: Falloff::Classic {
                 constant: 1.0,
