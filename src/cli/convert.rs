@@ -23,10 +23,12 @@ pub struct PovArgs {
 }
 
 pub fn run(args: &PovArgs) -> Result<()> {
-    if Format::of(&args.scene)? != Format::Nff {
+    let format = Format::of(&args.scene)?;
+    if format != Format::Nff {
         bail!(
-            "{}: snell pov converts NFF scenes (.nff) only; a TOML scene has no POV-Ray form",
-            args.scene.display()
+            "{}: snell pov converts NFF scenes (.nff) only; a {} scene has no POV-Ray form",
+            args.scene.display(),
+            if format == Format::Ray { ".ray" } else { "TOML" }
         );
     }
     check_outputs(
