@@ -1,8 +1,7 @@
-use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let cli = snell::cli::Cli::parse();
+    let cli = snell::cli::parse();
     match snell::cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -77,6 +77,18 @@ pub(crate) fn print_stdout(text: &str) -> Result<()> {
     }
 }
 
+/// The command line, parsed. The course's form, `snell --in scene.ray --out
+/// image.bmp …` with no command, is `snell render --in …`.
+pub fn parse() -> Cli {
+    let mut args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    let course = args.get(1).is_some_and(|a| a.to_string_lossy().starts_with("--"))
+        && args.iter().any(|a| a == "--in" || a.to_string_lossy().starts_with("--in="));
+    if course {
+        args.insert(1, "render".into());
+    }
+    Cli::parse_from(args)
+}
+
 /// Run the command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
@@ -88,7 +100,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Farm(args)) => farm::run(&args),
         None => {
             let args = RenderArgs {
-                scene: PathBuf::from("<built-in room scene>"),
+                scene: Some(PathBuf::from("<built-in room scene>")),
                 output: Some("snell.exr".into()),
                 ..Default::default()
             };

@@ -25,10 +25,16 @@ const RAY_WARNING: f64 = 1e10;
 
 #[derive(Debug, Default, clap::Args)]
 pub struct RenderArgs {
-    /// The scene file: TOML (.toml) or NFF (.nff); see docs/scene-format.md.
-    pub scene: PathBuf,
-    /// Output EXR [default: the scene's name with .exr, in the current folder].
-    #[arg(short, long, value_name = "OUT.exr")]
+    /// The scene file: TOML (.toml), NFF (.nff) or the course's .ray; see
+    /// docs/scene-format.md.
+    #[arg(required_unless_present = "input")]
+    pub scene: Option<PathBuf>,
+    /// The scene file, as the course's command line gives it (`--in scene.ray`).
+    #[arg(long = "in", value_name = "SCENE", conflicts_with = "scene")]
+    pub input: Option<PathBuf>,
+    /// Output EXR, or an 8-bit sRGB .png, .bmp or .jpg with colours clamped to
+    /// [0, 1] [default: the scene's name with .exr, in the current folder].
+    #[arg(short, long, alias = "out", value_name = "OUT.exr")]
     pub output: Option<PathBuf>,
     /// Also write an 8-bit sRGB PNG preview here.
     #[arg(long, value_name = "OUT.png")]
@@ -54,6 +60,10 @@ pub struct RenderArgs {
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Leave out a .ray file's missing sub-files (#ray_file) and textures, with a
+    /// warning for each, instead of refusing the scene.
+    #[arg(long)]
+    pub allow_missing: bool,
     #[command(flatten)]
     pub exr: ExrArgs,
 }
@@ -149,17 +159,58 @@ fn parse_crop(s: &str) -> Result<Window, String> {
     Ok(Window { x0, y0, x1, y1 })
 }
 
+impl RenderArgs {
+    /// The scene file, given as the first argument or with `--in`.
+    pub fn scene_path(&self) -> &Path {
+        self.input
+            .as_deref()
+            .or(self.scene.as_deref())
+            .unwrap_or(Path::new("scene"))
+    }
+}
+
+/// The kinds of main output, by extension.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum OutputKind {
+    Exr,
+    Png,
+    EightBit(image::ImageFormat),
+}
+
+fn output_kind(path: &Path) -> Option<OutputKind> {
+    let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+    Some(match ext.as_str() {
+        "exr" => OutputKind::Exr,
+        "png" => OutputKind::Png,
+        "bmp" => OutputKind::EightBit(image::ImageFormat::Bmp),
+        "jpg" | "jpeg" => OutputKind::EightBit(image::ImageFormat::Jpeg),
+        _ => return None,
+    })
+}
+
 /// Render `args.scene`, or the given built-in scene text.
 pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
     interrupt::install();
     // Validate the flags before any work (clap has checked each one's range)
+    let scene_path = args.scene_path();
     let output = match &args.output {
         Some(o) => o.clone(),
-        None => PathBuf::from(args.scene.file_stem().unwrap_or("snell".as_ref())).with_extension("exr"),
+        None => PathBuf::from(scene_path.file_stem().unwrap_or("snell".as_ref())).with_extension("exr"),
     };
     let has_ext = |p: &Path, ext: &str| p.extension().is_some_and(|e| e.eq_ignore_ascii_case(ext));
-    if !has_ext(&output, "exr") {
-        bail!("output {} must end in .exr", output.display());
+    let Some(kind) = output_kind(&output) else {
+        bail!(
+            "output {} must end in .exr (or .png, .bmp, .jpg for an 8-bit image)",
+            output.display()
+        );
+    };
+    let e = &args.exr;
+    if kind != OutputKind::Exr && (!e.aov.is_empty() || e.cryptomatte || e.spectral || e.crop.is_some() || e.checkpoint.is_some()) {
+        bail!(
+            "--aov, --cryptomatte, --spectral, --crop and --checkpoint write EXR layers; {} is an 8-bit image: \
+             give an .exr output",
+            output.display()
+        );
     }
     if let Some(png) = args.preview.as_ref().filter(|p| !has_ext(p, "png")) {
         bail!("--preview {} must end in .png", png.display());
@@ -168,8 +219,13 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
     // Read the scene and build the BVH
     let pre_start = Instant::now();
     let scene = match builtin {
-        Some(text) => Scene::parse(text, &args.scene, Path::new(".")),
-        None => Scene::load(&args.scene),
+        Some(text) => Scene::parse(text, scene_path, Path::new(".")),
+        None => Scene::load_with(
+            scene_path,
+            &crate::scene::LoadOptions {
+                allow_missing: args.allow_missing,
+            },
+        ),
     }
     .context("cannot load the scene")?;
     let settings = RenderSettings::for_scene(&args.options, &scene)?;
@@ -321,7 +377,11 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         written.push(path.to_owned());
         Ok(())
     };
-    write(&output, &ExrWriter)?;
+    match kind {
+        OutputKind::Exr => write(&output, &ExrWriter)?,
+        OutputKind::Png => write(&output, &PngWriter)?,
+        OutputKind::EightBit(format) => write(&output, &crate::output::EightBitWriter(format))?,
+    }
     if let Some(png) = &args.preview {
         write(png, &PngWriter)?;
     }

@@ -10,7 +10,7 @@ mod png;
 
 pub use self::exr::{Codec, ExrWriter, exr_bytes, read_exr_rgba};
 pub use self::json::FilmJsonWriter;
-pub use self::png::PngWriter;
+pub use self::png::{EightBitWriter, PngWriter};
 
 use crate::film::Film;
 use crate::settings::RenderSettings;

@@ -95,6 +95,14 @@ impl Format {
     }
 }
 
+/// How a scene is read.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LoadOptions {
+    /// A `.ray` file's missing sub-files and textures are left out with a warning
+    /// instead of being an error (`--allow-missing`).
+    pub allow_missing: bool,
+}
+
 /// What a scene reader produces: everything but the BVH, for [`Scene::assemble`].
 pub(crate) struct SceneParts {
     pub camera: Camera,
@@ -160,12 +168,17 @@ impl Scene {
 
     /// Read and validate a scene file. Relative paths in it are relative to its folder.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        Scene::load_with(path, &LoadOptions::default())
+    }
+
+    /// [`Scene::load`], with `options`.
+    pub fn load_with(path: &Path, options: &LoadOptions) -> Result<Scene, SceneError> {
         let start = Instant::now();
         let format = Format::of(path)?;
         let text = crate::input::read_text(path, crate::input::MAX_SCENE_BYTES, "a scene")?;
         let read = start.elapsed();
         let base = path.parent().unwrap_or(Path::new("."));
-        let mut scene = Scene::parse_format(&text, format, path, base)?;
+        let mut scene = Scene::parse_format_with(&text, format, path, base, options)?;
         scene.times.input += read;
         scene.inputs.insert(0, path.to_owned());
         Ok(scene)
@@ -178,11 +191,22 @@ impl Scene {
 
     /// Validate scene text in the given format.
     pub fn parse_format(text: &str, format: Format, path: &Path, base: &Path) -> Result<Scene, SceneError> {
+        Scene::parse_format_with(text, format, path, base, &LoadOptions::default())
+    }
+
+    /// [`Scene::parse_format`], with `options`.
+    pub fn parse_format_with(
+        text: &str,
+        format: Format,
+        path: &Path,
+        base: &Path,
+        options: &LoadOptions,
+    ) -> Result<Scene, SceneError> {
         let start = Instant::now();
         let mut scene = match format {
             Format::Toml => build::build(text, path, base),
             Format::Nff => nff::parse(text, path),
-            Format::Ray => ray::parse(text, path),
+            Format::Ray => ray::parse(text, path, options),
         }?;
         scene.times.input = start.elapsed().saturating_sub(scene.times.setup);
         Ok(scene)

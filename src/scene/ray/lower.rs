@@ -10,7 +10,7 @@ use crate::geometry::{
     Transform,
 };
 use crate::ior::{Ior, named_glass};
-use crate::scene::{Camera, Falloff, Light, LightShape, Location, Material, Scene, SceneError, SceneParts};
+use crate::scene::{Camera, Falloff, Light, LightShape, LoadOptions, Location, Material, Scene, SceneError, SceneParts};
 use crate::spectrum::{Spectrum, rgb_illuminant, rgb_reflectance};
 use crate::texture::{Texture, TextureCache};
 use glam::{DAffine3, DVec3, Vec2, Vec3A};
@@ -38,6 +38,8 @@ struct Loader {
     built: HashMap<PathBuf, Option<Arc<Accel>>>,
     /// The files being read, outermost first, to refuse a file that includes itself.
     stack: Vec<PathBuf>,
+    /// Missing sub-files and textures are left out, with a warning.
+    allow_missing: bool,
 }
 
 /// One file's indices resolved to the loader's: its materials' offset, its
@@ -58,7 +60,7 @@ fn invalid(path: &Path, at: Location, message: impl Into<String>) -> SceneError 
 }
 
 /// The scene of the `.ray` text of `path`.
-pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
+pub fn parse(text: &str, path: &Path, options: &LoadOptions) -> Result<Scene, SceneError> {
     let file = read(text, path)?;
     let top_dir = path.parent().unwrap_or(Path::new(".")).to_owned();
     let mut loader = Loader {
@@ -69,6 +71,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
         textures: TextureCache::default(),
         built: HashMap::new(),
         stack: vec![path.to_owned()],
+        allow_missing: options.allow_missing,
     };
     loader.warnings.append(&mut file.warnings.clone());
     let mut geometry = Geometry::default();
@@ -262,12 +265,21 @@ impl Loader {
         let mut textures = Vec::new();
         for (name, at) in &file.textures {
             let p = self.top_dir.join(name);
+            if self.allow_missing && !p.exists() {
+                self.warnings.push(format!(
+                    "{}:{at}: #texture {name}: {} does not exist; left out (--allow-missing)",
+                    path.display(),
+                    p.display()
+                ));
+                textures.push(None);
+                continue;
+            }
             self.inputs.push(p.clone());
-            textures.push(
+            textures.push(Some(
                 self.textures
                     .image(&p)
                     .map_err(|m| invalid(path, *at, format!("#texture {name}: {m}")))?,
-            );
+            ));
         }
         // Materials, appended to the scene's
         let material_offset = self.materials.len() as u32;
@@ -275,7 +287,7 @@ impl Loader {
         for (i, m) in file.materials.iter().enumerate() {
             let texture = match m.texture {
                 None => None,
-                Some(t) => Some(textures.get(t.value as usize).cloned().ok_or_else(|| {
+                Some(t) => textures.get(t.value as usize).cloned().ok_or_else(|| {
                     invalid(
                         path,
                         t.at,
@@ -286,7 +298,7 @@ impl Loader {
                             if textures.is_empty() { String::new() } else { format!(" (0 to {})", textures.len() - 1) }
                         ),
                     )
-                })?),
+                })?,
             };
             let mut mat = material(m, texture);
             if !m.text.is_empty() {
@@ -342,6 +354,15 @@ impl Loader {
         }
         if self.stack.iter().any(|p| std::fs::canonicalize(p).unwrap_or_else(|_| p.clone()) == key) {
             return Err(invalid(from, at, format!("#ray_file {} includes itself", path.display())));
+        }
+        if self.allow_missing && !path.exists() {
+            self.warnings.push(format!(
+                "{}:{at}: #ray_file {} does not exist; left out (--allow-missing)",
+                from.display(),
+                path.display()
+            ));
+            self.built.insert(key, None);
+            return Ok(None);
         }
         if self.stack.len() > MAX_NESTING {
             return Err(invalid(
