@@ -15,6 +15,7 @@ mod passes; // data passes against analytic spheres, Cryptomatte coverage, crops
 mod recursion; // cutoff ray counts, analytic radiance, invisible objects, transmissive shadows
 mod reliability; // signals during a render and a write, the depth limit, nested media, the ray-tree warning, --help
 mod shapes; // intersections per shape and seeded re-intersection from spawned rays
+mod solids; // boxes, cylinders, cones, tori, CSG: analytic hits, an f64 reference, grazing and tangent tori, spawned rays
 mod spectra; // CMF normalisation, RGB upsampling, illuminants, blackbodies, glass catalogue
 mod stability; // the named hard-case suite of docs/stability.md: scales, grazing angles, far objects, critical angles, validation
 mod watertight; // 100,000 rays at the vertices and edges of a closed mesh never leak
