@@ -12,6 +12,7 @@ mod nff; // NFF entities and errors, cones, concave polygons, exact SPD statisti
 mod optics;
 mod passes; // data passes against analytic spheres, Cryptomatte coverage, crops that merge bit-identical, bad merges, checkpoints
 // Snell's law per wavelength, total internal reflection, Fresnel
+mod ray_scenes; // .ray: every directive, three dialects alike, order warnings, instances, the course CLI, the shared scenes
 mod recursion; // cutoff ray counts, analytic radiance, invisible objects, transmissive shadows
 mod reliability; // signals during a render and a write, the depth limit, nested media, the ray-tree warning, --help
 mod shapes; // intersections per shape and seeded re-intersection from spawned rays
