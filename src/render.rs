@@ -7,7 +7,7 @@
 //! of threads, and a crop the same bits as the whole image there.
 
 use crate::film::{Accum, Film, FilmSample, FilmSpec, Layers, Window};
-use crate::integrator::{CameraSample, Integrator, RayCounts};
+use crate::integrator::{CameraSample, Integrator, PixelSample, RayCounts};
 use crate::sampler::{SampleRng, jitter, strata};
 use crate::scene::{Camera, Scene};
 use crate::settings::{PixelSampling, RenderSettings};
@@ -177,7 +177,13 @@ impl<'a> SampleMaker<'a> {
         let wavelengths = self.integrator.wavelengths();
         let wl = wavelengths.sample(jitter(settings.seed, pixel, s, settings.spp, rng.uniform()));
         let ray = self.camera.ray(fx, fy);
-        let (xyz, sample) = trace_sample(self.integrator, &ray, wl, &mut rng, self.transparent_background, tally, (x, y, s));
+        let pixel = PixelSample {
+            key: crate::sampler::pixel_key(settings.seed, pixel, 0),
+            index: s,
+            count: settings.spp,
+        };
+        let (xyz, sample) =
+            trace_sample(self.integrator, &ray, wl, &mut rng, Some(pixel), self.transparent_background, tally, (x, y, s));
         if let Some(xyz) = xyz {
             self.spec.fill(out, fx as f64, fy as f64, wl, xyz, &sample);
         }
@@ -189,16 +195,18 @@ impl<'a> SampleMaker<'a> {
 /// `tally`, `at` being pixel and sample) when the radiance is not finite, and the
 /// sample. With a transparent background a ray that misses adds no colour.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn trace_sample(
     integrator: &Integrator,
     ray: &crate::geometry::Ray,
     wl: &crate::spectrum::Wavelengths,
     rng: &mut SampleRng,
+    pixel: Option<PixelSample>,
     transparent_background: bool,
     tally: &mut Tally,
     at: (u32, u32, u32),
 ) -> (Option<[f64; 3]>, CameraSample) {
-    let mut sample = integrator.camera_sample(ray, wl, rng, &mut tally.counts);
+    let mut sample = integrator.pixel_sample(ray, wl, rng, pixel, &mut tally.counts);
     if transparent_background && sample.first.is_none() {
         sample.l = SampledSpectrum::ZERO;
     }
@@ -329,7 +337,7 @@ fn render_corners(
                     let wl = wavelengths.sample(rng.uniform());
                     let ray = camera.ray(x as f32, y as f32);
                     // A corner whose radiance is not finite counts as black.
-                    let (xyz, sample) = trace_sample(&integrator, &ray, wl, &mut rng, false, &mut tally, (x, y, 0));
+                    let (xyz, sample) = trace_sample(&integrator, &ray, wl, &mut rng, None, false, &mut tally, (x, y, 0));
                     (xyz.unwrap_or([0.0; 3]), sample.first.is_some())
                 })
                 .collect();

@@ -67,11 +67,16 @@ pub fn jitter(seed: u64, pixel: u64, s: u32, spp: u32, u: f32) -> f32 {
     ((stratum as f64 + u as f64) / spp as f64).min(1.0 - f64::EPSILON) as f32
 }
 
+/// A key for `permute` from a pixel's key and a salt (which light, say).
+pub fn pixel_key(seed: u64, pixel: u64, salt: u64) -> u64 {
+    mix(mix(seed ^ 0x11_9e7c) ^ pixel.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ salt.wrapping_mul(0xd1b5_4a32_d192_ed03))
+}
+
 /// A keyed random permutation of 0..n, evaluated at `i` without tables: a bijection
 /// of the smallest power-of-two range holding n (rounds of xor with a key, odd
 /// multiplication and an xor-shift, each invertible there), walked until it lands
 /// below n ("cycle walking", which keeps it a bijection of 0..n).
-fn permute(i: u32, n: u32, key: u64) -> u32 {
+pub fn permute(i: u32, n: u32, key: u64) -> u32 {
     let bits = 32 - (n - 1).leading_zeros();
     let mask = (1u64 << bits) - 1;
     let shift = bits.div_ceil(2).max(1);

@@ -240,7 +240,7 @@ fn bad_flags_are_refused_before_any_work() {
         (vec!["--wavelengths", "33"], "33 is not in 1..=32"),
         (vec!["--cutoff", "nan"], "--cutoff"),
         (vec!["--threads", "0"], "--threads"),
-        (vec!["-o", "x.png"], "must end in .exr"),
+        (vec!["-o", "x.tif"], "must end in .exr"),
     ] {
         let mut args = vec!["render", scene.to_str().unwrap()];
         args.extend(flags.iter());

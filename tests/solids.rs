@@ -342,7 +342,9 @@ fn csg_lens_and_ring_cross_where_their_booleans_change() {
     // The lens of the course's _lens.ray: two spheres of radius 1.5 at y = ±0.95
     // and a cylinder; their intersection spans |y| ≤ 0.55 on the axis.
     let sph = |y: f32| CsgChild::Sphere(Sphere::new(Vec3A::new(0.0, y, 0.0), 1.5, 0, &Transform::IDENTITY));
-    let cyl = |r: f64, h: f64| CsgChild::Solid(solid(SolidShape::Frustum(Frustum::cylinder(r, h)), DAffine3::IDENTITY));
+    let cyl = |r: f64, h: f64| {
+        CsgChild::Solid(Box::new(solid(SolidShape::Frustum(Frustum::cylinder(r, h)), DAffine3::IDENTITY)))
+    };
     let lens = Csg::new(CsgOp::Intersection, vec![sph(-0.95), sph(0.95), cyl(1.0, 2.0)]).unwrap();
     let a = accel_of(vec![Primitive::Csg(Box::new(lens))]);
     let h = a.closest_hit(&ray([0.0, 5.0, 0.0], [0.0, -1.0, 0.0]), f32::INFINITY).unwrap();

@@ -1,5 +1,6 @@
 //! snell's integration tests: one binary, one module per concern.
 
+mod area_lights; // sphere-light penumbra against the unoccluded fraction, a square light against quadrature, threads
 mod bad_input; // the bad-input corpus of tests/bad/cases.toml: exit 2, the message, no panic, nothing left behind
 mod cli; // every example scene renders; bad scene files are rejected cleanly; determinism
 mod colour; // unclamped RGB emitters and absorption, the scene wavelength density, its determinism

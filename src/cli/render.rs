@@ -25,11 +25,11 @@ const RAY_WARNING: f64 = 1e10;
 
 #[derive(Debug, Default, clap::Args)]
 pub struct RenderArgs {
-    /// The scene file: TOML (.toml), NFF (.nff) or the course's .ray; see
-    /// docs/scene-format.md.
+    /// The scene file: TOML (.toml), NFF (.nff) or a .ray file of the JHU 601.457
+    /// ray tracer; see docs/scene-format.md.
     #[arg(required_unless_present = "input")]
     pub scene: Option<PathBuf>,
-    /// The scene file, as the course's command line gives it (`--in scene.ray`).
+    /// The scene file, as the JHU ray tracer's command line gives it (`--in scene.ray`).
     #[arg(long = "in", value_name = "SCENE", conflicts_with = "scene")]
     pub input: Option<PathBuf>,
     /// Output EXR, or an 8-bit sRGB .png, .bmp or .jpg with colours clamped to

@@ -25,7 +25,7 @@ pub enum CsgOp {
 #[derive(Clone, Debug)]
 pub enum CsgChild {
     Sphere(Sphere),
-    Solid(Solid),
+    Solid(Box<Solid>),
     Csg(Csg),
 }
 

@@ -196,7 +196,7 @@ pub(super) fn interval(
     (t0, t1): (f64, f64),
     visit: &mut dyn FnMut(f64, bool) -> ControlFlow<()>,
 ) -> ControlFlow<()> {
-    if !(t0 <= t1) || !t0.is_finite() || !t1.is_finite() {
+    if t0.partial_cmp(&t1).is_none_or(|o| o.is_gt()) || !t0.is_finite() || !t1.is_finite() {
         return ControlFlow::Continue(());
     }
     visit(t0, true)?;

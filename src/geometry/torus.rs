@@ -189,7 +189,7 @@ impl Shape for Torus {
             }
         };
         let (lo, hi) = (y0.max(c0), y1.min(c1));
-        if !(lo <= hi) || !lo.is_finite() || !hi.is_finite() {
+        if lo.partial_cmp(&hi).is_none_or(|o| o.is_gt()) || !lo.is_finite() || !hi.is_finite() {
             return ControlFlow::Continue(());
         }
         // Widen the stretch a little so that roots at its ends are bracketed.

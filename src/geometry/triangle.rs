@@ -210,10 +210,10 @@ impl Triangle {
     /// for a smooth triangle the side its vertex normals point to.
     pub fn faces(&self, d: Vec3A, attrs: &VertexAttributes) -> bool {
         let mut ng = triangle_normal(self.p).unwrap_or(Vec3A::Z);
-        if let Some([n0, n1, n2]) = self.attrs.and_then(|i| attrs.corners[i as usize].normals) {
-            if (n0 + n1 + n2).dot(ng) < 0.0 {
-                ng = -ng;
-            }
+        if let Some([n0, n1, n2]) = self.attrs.and_then(|i| attrs.corners[i as usize].normals)
+            && (n0 + n1 + n2).dot(ng) < 0.0
+        {
+            ng = -ng;
         }
         d.dot(ng) < 0.0
     }

@@ -48,6 +48,21 @@ pub struct Cx<'c> {
     pub wl: &'c Wavelengths,
     pub counts: &'c mut RayCounts,
     pub rng: &'c mut SampleRng,
+    /// Where this sample sits among its pixel's, for light samples stratified over
+    /// the whole pixel.
+    pub pixel: Option<PixelSample>,
+}
+
+/// Sample `index` of a pixel's `count`, and the pixel's key. At the camera ray's hit
+/// an area light's samples are stratified jointly over all the pixel's samples (an
+/// `n × count` grid, its cells shared out among the samples by a permutation keyed
+/// by the pixel): the pixel's estimate then has the variance of one stratified
+/// estimate of `n × count` points, not `count` independent ones of `n`.
+#[derive(Clone, Copy, Debug)]
+pub struct PixelSample {
+    pub key: u64,
+    pub index: u32,
+    pub count: u32,
 }
 
 /// Evaluates the recursion for one scene and one set of settings.
@@ -332,7 +347,19 @@ impl<'a> Integrator<'a> {
         rng: &mut SampleRng,
         counts: &mut RayCounts,
     ) -> CameraSample {
-        let cx = &mut Cx { wl, counts, rng };
+        self.pixel_sample(ray, wl, rng, None, counts)
+    }
+
+    /// [`Integrator::camera_sample`] for sample `pixel` of a pixel.
+    pub fn pixel_sample(
+        &self,
+        ray: &Ray,
+        wl: &Wavelengths,
+        rng: &mut SampleRng,
+        pixel: Option<PixelSample>,
+        counts: &mut RayCounts,
+    ) -> CameraSample {
+        let cx = &mut Cx { wl, counts, rng, pixel };
         cx.counts.camera += 1;
         let beta = SampledSpectrum::from_fn(|i| if i < wl.n { 1.0 } else { 0.0 });
         match self.scene.accel.closest_hit_counted(ray, f32::INFINITY, cx.counts) {
@@ -514,14 +541,23 @@ impl<'a> Integrator<'a> {
         }
 
         // Direct light from each source; an area light is the mean of its samples
-        for (light, intensity) in self.scene.lights.iter().zip(&self.lights) {
+        for (light_index, (light, intensity)) in self.scene.lights.iter().zip(&self.lights).enumerate() {
             if light.is_area() {
                 let n = self.light_samples;
-                let (nx, ny) = self.light_strata;
+                // At the camera's hit, strata over the whole pixel (see PixelSample).
+                let joint = cx.pixel.filter(|p| depth == 1 && p.count > 1);
+                let (total, (nx, ny)) = match joint {
+                    Some(p) => (n * p.count, crate::sampler::strata(n * p.count)),
+                    None => (n, self.light_strata),
+                };
                 let mut sum = SampledSpectrum::ZERO;
                 for k in 0..n {
-                    let u1 = ((k % nx) as f32 + cx.rng.uniform()) / nx as f32;
-                    let u2 = ((k / nx) as f32 + cx.rng.uniform()) / ny as f32;
+                    let cell = match joint {
+                        Some(p) => crate::sampler::permute(p.index * n + k, total, p.key ^ light_index as u64),
+                        None => k,
+                    };
+                    let u1 = ((cell % nx) as f32 + cx.rng.uniform()) / nx as f32;
+                    let u2 = ((cell / nx) as f32 + cx.rng.uniform()) / ny as f32;
                     if let Some(inc) = light.sample_incident(hit.p, u1.min(ONE_BELOW), u2.min(ONE_BELOW)) {
                         sum += self.direct(&at, m, mt, intensity, &inc, beta, cx);
                     }

@@ -114,7 +114,7 @@ impl Light {
                 let r = *radius as f64;
                 if dc <= r {
                     // Inside the light: it shines from its centre.
-                    return self.from_point(p, *center);
+                    return self.toward_point(p, *center);
                 }
                 // A direction uniform in the cone the sphere fills, about its axis.
                 let axis = to_c / dc;
@@ -139,9 +139,9 @@ impl Light {
             }
             LightShape::Rectangle { center, u, v, normal } => {
                 let q = *center + *u * (u1 - 0.5) + *v * (u2 - 0.5);
-                let inc = self.from_point(p, q)?;
+                let inc = self.toward_point(p, q)?;
                 let cos_l = -inc.wi.dot(*normal);
-                (cos_l > 0.0).then(|| Incident {
+                (cos_l > 0.0).then_some(Incident {
                     scale: inc.scale * cos_l,
                     ..inc
                 })
@@ -152,7 +152,7 @@ impl Light {
 
     /// A point light at `q` seen from `p`.
     #[inline]
-    fn from_point(&self, p: Vec3A, q: Vec3A) -> Option<Incident> {
+    fn toward_point(&self, p: Vec3A, q: Vec3A) -> Option<Incident> {
         let v = q - p;
         let d = v.length();
         (d > 0.0).then(|| Incident {
@@ -167,7 +167,7 @@ impl Light {
     #[inline]
     pub fn incident(&self, p: Vec3A) -> Option<Incident> {
         match &self.shape {
-            LightShape::Sphere { center, .. } | LightShape::Rectangle { center, .. } => self.from_point(p, *center),
+            LightShape::Sphere { center, .. } | LightShape::Rectangle { center, .. } => self.toward_point(p, *center),
             LightShape::Directional { to_light } => Some(Incident {
                 wi: *to_light,
                 distance: f32::INFINITY,

@@ -426,7 +426,7 @@ impl Loader {
             }
             Node::Affine(a, inner) => {
                 let combined = m * *a;
-                if !(combined.matrix3.determinant().abs() > 0.0) || !combined.is_finite() {
+                if combined.matrix3.determinant() == 0.0 || !combined.is_finite() {
                     return Err(invalid(local.path, at, "this transform (with those around it) is singular"));
                 }
                 self.node(local, inner, combined, out)?;
@@ -451,22 +451,12 @@ impl Loader {
                 }
             }
             Node::Triangles { m: mesh_m, tris } => self.triangles(local, *mesh_m, tris, m, out)?,
-            Node::Boolean(..) => {
-                let csg = self.csg_child(local, node, m)?;
-                out.prims.push(match csg {
-                    CsgChild::Csg(c) => Primitive::Csg(Box::new(c)),
-                    CsgChild::Sphere(s) => Primitive::Sphere(s),
-                    CsgChild::Solid(s) => Primitive::Solid(Box::new(s)),
-                });
-            }
-            _ => {
-                let prim = match self.csg_child(local, node, m)? {
-                    CsgChild::Sphere(s) => Primitive::Sphere(s),
-                    CsgChild::Solid(s) => Primitive::Solid(Box::new(s)),
-                    CsgChild::Csg(c) => Primitive::Csg(Box::new(c)),
-                };
-                out.prims.push(prim);
-            }
+            // Solids and booleans of them
+            _ => out.prims.push(match self.csg_child(local, node, m)? {
+                CsgChild::Sphere(s) => Primitive::Sphere(s),
+                CsgChild::Solid(s) => Primitive::Solid(s),
+                CsgChild::Csg(c) => Primitive::Csg(Box::new(c)),
+            }),
         }
         Ok(())
     }
@@ -476,7 +466,7 @@ impl Loader {
         let at = node_at(node).unwrap_or(Location { line: 1, column: 1 });
         let solid = |this: &Self, mi: Index, c: DVec3, shape: SolidShape| -> Result<CsgChild, SceneError> {
             let material = this.material_index(local, mi)?;
-            Ok(CsgChild::Solid(Solid::new(shape, Self::space(local, m, c, mi.at)?, material)))
+            Ok(CsgChild::Solid(Box::new(Solid::new(shape, Self::space(local, m, c, mi.at)?, material))))
         };
         match node {
             Node::Sphere { m: mi, c, r } => {

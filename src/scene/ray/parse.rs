@@ -252,7 +252,7 @@ impl<'d, 'a> Args<'d, 'a> {
     pub fn positive(&mut self, what: &str) -> Result<f64, SceneError> {
         let at = self.peek_at();
         let v = self.number(what)?;
-        if !(v > 0.0) {
+        if v <= 0.0 {
             return Err(self.error(at, format!("{what} must be greater than 0, found {v}")));
         }
         Ok(v)
