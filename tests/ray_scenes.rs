@@ -326,6 +326,50 @@ fn the_course_command_line_runs_as_typed() {
     assert!(!dir.path().join("e.bmp").exists());
 }
 
+/// A `.ray` sub-file of a 100 × 50 grid of quads: 10,000 triangles.
+pub fn grid_mesh_ray() -> String {
+    let mut t = String::from("#material 0 0 0  0.1 0.1 0.1  0.7 0.7 0.7  0 0 0 1  0 0 0  1  -1  !!\n");
+    for j in 0..=50 {
+        for i in 0..=100 {
+            let (x, z) = (i as f64 / 100.0, j as f64 / 50.0);
+            let y = 0.1 * ((x * 20.0).sin() * (z * 13.0).cos());
+            t += &format!("#vertex {x} {y} {z}  0 0 0  {x} {z}\n");
+        }
+    }
+    t += "#shape_triangles 0\n#shape_list_begin\n";
+    for j in 0..50 {
+        for i in 0..100 {
+            let v = |a: usize, b: usize| b * 101 + a;
+            t += &format!("#shape_triangle {} {} {}\n", v(i, j), v(i + 1, j + 1), v(i + 1, j));
+            t += &format!("#shape_triangle {} {} {}\n", v(i, j), v(i, j + 1), v(i + 1, j + 1));
+        }
+    }
+    t + "#shape_list_end\n"
+}
+
+#[test]
+fn ten_thousand_instances_of_a_ten_thousand_triangle_mesh_render_in_the_memory_of_one() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "grid.ray", &grid_mesh_ray());
+    let mut top = String::from("#camera 50 60 130  0 -0.5 -1  0 1 0  0.7\n#light_dir 0.1 0.1 0.1  1 1 1  1 1 1  -1 -2 -1\n#ray_file grid.ray\n");
+    for j in 0..100 {
+        for i in 0..100 {
+            top += &format!("#static_affine 1 0 0 0  0 1 0 0  0 0 1 0  {i} 0 {j} 1\n  #ray_file_instance 0\n");
+        }
+    }
+    write(dir.path(), "field.ray", &top);
+    // 1e8 triangles flattened would take over 10 GB; the instanced scene renders
+    // inside 1 GB of address space.
+    let o = Command::new("sh")
+        .args(["-c", &format!("ulimit -v 1000000; exec {} render field.ray -o f.exr --width 64 --height 48 --stats", snell_bin())])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("field.ray: 64x48, 10000 primitives"), "{err}");
+}
+
 /// ../shared/scenes/ray, when it is here.
 fn shared_ray_dir() -> Option<PathBuf> {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes/ray");

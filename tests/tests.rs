@@ -20,4 +20,5 @@ mod shapes; // intersections per shape and seeded re-intersection from spawned r
 mod solids; // boxes, cylinders, cones, tori, CSG: analytic hits, an f64 reference, grazing and tangent tori, spawned rays
 mod spectra; // CMF normalisation, RGB upsampling, illuminants, blackbodies, glass catalogue
 mod stability; // the named hard-case suite of docs/stability.md: scales, grazing angles, far objects, critical angles, validation
+mod textures; // bilinear lookups, checkers, sRGB decoding, texel spectra as RGB reflectances
 mod watertight; // 100,000 rays at the vertices and edges of a closed mesh never leak

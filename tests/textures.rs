@@ -1,0 +1,107 @@
+//! Textures: bilinear lookups between texel centres with wrapping, v up, checkers,
+//! images decoded from sRGB, and a texel's spectrum the same as the RGB
+//! reflectance's (the upsampling is linear in RGB before its clamp).
+
+use crate::common::{render_with, scene};
+use glam::Vec2;
+use snell::options::RenderOptions;
+use snell::texture::{Image, Texture};
+
+#[test]
+fn lookups_are_bilinear_between_texel_centres_and_wrap() {
+    // Rows bottom-up: (0,0) red, (1,0) green; (0,1) blue, (1,1) white.
+    let t = Texture::Image(
+        Image::from_texels(2, 2, vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]]).unwrap(),
+    );
+    let at = |u: f32, v: f32| t.rgb(Vec2::new(u, v));
+    assert_eq!(at(0.25, 0.25), [1.0, 0.0, 0.0], "bottom-left texel centre");
+    assert_eq!(at(0.75, 0.25), [0.0, 1.0, 0.0]);
+    assert_eq!(at(0.25, 0.75), [0.0, 0.0, 1.0], "v = 1 is the top row");
+    assert_eq!(at(0.5, 0.5), [0.5, 0.5, 0.5], "the middle is the mean of all four");
+    assert_eq!(at(0.5, 0.25), [0.5, 0.5, 0.0]);
+    // Wrapping: a whole period away is the same; the edge blends with the far side.
+    assert_eq!(at(1.25, -0.75), at(0.25, 0.25));
+    assert_eq!(at(0.0, 0.25), [0.5, 0.5, 0.0], "u = 0 is halfway to the last column");
+}
+
+#[test]
+fn checkers_alternate_by_square() {
+    let t = Texture::Checker {
+        squares: Vec2::new(4.0, 2.0),
+        even: [1.0; 3],
+        odd: [0.0; 3],
+    };
+    assert_eq!(t.rgb(Vec2::new(0.1, 0.1)), [1.0; 3]);
+    assert_eq!(t.rgb(Vec2::new(0.3, 0.1)), [0.0; 3]);
+    assert_eq!(t.rgb(Vec2::new(0.3, 0.6)), [1.0; 3]);
+    assert_eq!(t.rgb(Vec2::new(-0.1, 0.1)), [0.0; 3], "negative u continues the pattern");
+}
+
+#[test]
+fn image_files_decode_from_srgb() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("t.png");
+    image::RgbImage::from_raw(1, 1, vec![188, 0, 255]).unwrap().save(&p).unwrap();
+    let t = Texture::Image(Image::load(&p).unwrap());
+    let [r, g, b] = t.rgb(Vec2::splat(0.5));
+    // The sRGB transfer function (IEC 61966-2-1): 188/255 → 0.5029.
+    let want = ((188.0f64 / 255.0 + 0.055) / 1.055).powf(2.4);
+    assert!((r as f64 - want).abs() < 1e-5 && g == 0.0 && (b - 1.0).abs() < 1e-6, "{r} {g} {b}");
+    // Not an image: a clear error.
+    std::fs::write(dir.path().join("x.png"), "not an image").unwrap();
+    let e = Image::load(&dir.path().join("x.png")).unwrap_err();
+    assert!(e.contains("x.png"), "{e}");
+}
+
+#[test]
+fn a_texel_renders_as_the_same_rgb_reflectance_would() {
+    // One texture of a single colour against the same colour as a material's RGB.
+    let rgb = [0.8f32, 0.3, 0.1];
+    let frame = |material: &str| {
+        format!(
+            r#"
+[render]
+mode = "classic"
+spp = 1
+wavelengths = 32
+[camera]
+position = [0, 0, 4]
+look_at = [0, 0, 0]
+resolution = [16, 16]
+[materials.m]
+{material}
+[[lights]]
+type = "point"
+position = [0, 3, 4]
+intensity = 20
+ambient = 0.2
+[[shapes]]
+type = "sphere"
+material = "m"
+center = [0, 0, 0]
+radius = 1
+"#
+        )
+    };
+    let plain = scene(&frame(&format!(
+        "diffuse = {{ rgb = [{}, {}, {}] }}\nambient = {{ rgb = [{}, {}, {}] }}",
+        rgb[0], rgb[1], rgb[2], rgb[0], rgb[1], rgb[2]
+    )));
+    let checker = format!(
+        "diffuse_texture = {{ checker = [1, 1], even = [{r}, {g}, {b}], odd = [{r}, {g}, {b}] }}\n\
+         ambient_texture = {{ checker = [1, 1], even = [{r}, {g}, {b}], odd = [{r}, {g}, {b}] }}",
+        r = rgb[0],
+        g = rgb[1],
+        b = rgb[2]
+    );
+    let textured = scene(&frame(&checker));
+    let a = render_with(&plain, RenderOptions::default());
+    let b = render_with(&textured, RenderOptions::default());
+    let peak = a.film.xyz.iter().flatten().fold(0.0f64, |m, v| m.max(*v));
+    assert!(peak > 0.1);
+    for (p, q) in a.film.xyz.iter().zip(&b.film.xyz) {
+        for k in 0..3 {
+            assert!((p[k] - q[k]).abs() <= 2e-6 * peak, "{p:?} vs {q:?}");
+        }
+    }
+}
