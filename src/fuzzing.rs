@@ -79,6 +79,12 @@ pub fn nff(data: &[u8]) {
     scene(data, Format::Nff, "fuzz.nff");
 }
 
+/// A `.ray` scene (without sub-files or textures: those paths do not exist, so
+/// they are refused, which the fuzzer checks too).
+pub fn ray(data: &[u8]) {
+    scene(data, Format::Ray, "fuzz.ray");
+}
+
 /// An OBJ mesh: parsed, placed, and built into a BVH.
 pub fn obj(data: &[u8]) {
     if let Ok(mesh) = read_obj(data, Path::new("fuzz.obj")) {
@@ -130,9 +136,10 @@ pub fn cli(data: &[u8]) {
 pub type Target = fn(&[u8]);
 
 /// Every target by name, for the replay test.
-pub const TARGETS: [(&str, Target); 5] = [
+pub const TARGETS: [(&str, Target); 6] = [
     ("toml_scene", toml_scene),
     ("nff", nff),
+    ("ray", ray),
     ("obj", obj),
     ("csv", csv),
     ("cli", cli),
