@@ -125,6 +125,11 @@ impl ObjectSpace {
         (p32, p32.abs() * gamma(1) + e.as_vec3a())
     }
 
+    /// A world point in object space, rounded to f32.
+    pub fn to_object(&self, p: Vec3A) -> Vec3A {
+        self.object_from_world.transform_point3(p.as_dvec3()).as_vec3a()
+    }
+
     /// A world normal from an object-space normal.
     pub fn normal(&self, n: Vec3A) -> Vec3A {
         (self.normal_from_object * n.as_dvec3())

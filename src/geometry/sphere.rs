@@ -8,7 +8,7 @@
 //! from the sphere; the hit point is re-projected onto the surface and its error
 //! bounded by γ₅|p − c| (pbrt-v4 §6.8.5).
 
-use super::{Cross, Ray, SurfaceHit, Transform, gamma};
+use super::{Cross, ObjectSpace, Ray, SurfaceHit, Transform, gamma};
 use glam::Vec3A;
 
 #[derive(Clone, Debug)]
@@ -19,8 +19,9 @@ pub struct Sphere {
     /// Only the inside is visible: the crossing where a ray enters is ignored (an
     /// NFF sphere with a negative radius).
     pub inside_only: bool,
-    /// Object-to-world map when the sphere is not a plain sphere in world space.
-    pub transform: Option<Box<Transform>>,
+    /// Object-to-world map when the sphere is not a plain sphere in world space (an
+    /// ellipsoid): the object space every transformed shape shares.
+    pub transform: Option<Box<ObjectSpace>>,
 }
 
 impl Sphere {
@@ -50,7 +51,7 @@ impl Sphere {
             radius,
             material,
             inside_only: false,
-            transform: Some(Box::new(*transform)),
+            transform: Some(Box::new(ObjectSpace::from_transform(transform))),
         }
     }
 
@@ -88,12 +89,10 @@ impl Sphere {
     fn local_ray(&self, ray: &Ray) -> (Vec3A, Vec3A, f32) {
         match &self.transform {
             None => (ray.o, ray.d, 1.0),
-            Some(tf) => {
-                let o = tf.object_from_world.transform_point3a(ray.o);
-                let d = tf.object_from_world.transform_vector3a(ray.d);
-                let len = d.length();
-                (o, d / len, 1.0 / len)
-            }
+            Some(space) => match space.unit_ray(ray) {
+                Some((r, scale)) => (r.o, r.d, scale as f32),
+                None => (ray.o, ray.d, f32::NAN),
+            },
         }
     }
 
@@ -127,7 +126,7 @@ impl Sphere {
     pub fn inside(&self, p: Vec3A) -> bool {
         let q = match &self.transform {
             None => p,
-            Some(tf) => tf.object_from_world.transform_point3a(p),
+            Some(space) => space.to_object(p),
         };
         (q - self.center).length_squared() <= self.radius * self.radius
     }
@@ -140,7 +139,9 @@ impl Sphere {
         let rel = p_hit - self.center;
         let rel = rel * (self.radius / rel.length());
         let p_local = self.center + rel;
-        let err_local = rel.abs() * gamma(5) + p_local.abs() * gamma(1);
+        // (For an ellipsoid, the object-space ray's origin was rounded to f32 once
+        // more: one rounding of the point's own size more.)
+        let err_local = rel.abs() * gamma(5) + p_local.abs() * gamma(2);
         let n_local = rel / self.radius;
         let (p, p_error, n) = match &self.transform {
             None => (p_local, err_local, n_local),
@@ -165,23 +166,7 @@ impl Sphere {
         let r = Vec3A::splat(self.radius);
         match &self.transform {
             None => (self.center - r, self.center + r),
-            Some(tf) => {
-                // Transform the 8 corners of the object-space box.
-                let (lo, hi) = (self.center - r, self.center + r);
-                let mut min = Vec3A::splat(f32::INFINITY);
-                let mut max = Vec3A::splat(f32::NEG_INFINITY);
-                for i in 0..8 {
-                    let c = Vec3A::new(
-                        if i & 1 == 0 { lo.x } else { hi.x },
-                        if i & 2 == 0 { lo.y } else { hi.y },
-                        if i & 4 == 0 { lo.z } else { hi.z },
-                    );
-                    let w = tf.point(c);
-                    min = min.min(w);
-                    max = max.max(w);
-                }
-                (min, max)
-            }
+            Some(space) => space.bounds((self.center - r).as_dvec3(), (self.center + r).as_dvec3()),
         }
     }
 }
