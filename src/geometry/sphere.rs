@@ -141,7 +141,8 @@ impl Sphere {
         let p_local = self.center + rel;
         // (For an ellipsoid, the object-space ray's origin was rounded to f32 once
         // more: one rounding of the point's own size more.)
-        let err_local = rel.abs() * gamma(5) + p_local.abs() * gamma(2);
+        let rounding = if self.transform.is_some() { gamma(2) } else { gamma(1) };
+        let err_local = rel.abs() * gamma(5) + p_local.abs() * rounding;
         let n_local = rel / self.radius;
         let (p, p_error, n) = match &self.transform {
             None => (p_local, err_local, n_local),
