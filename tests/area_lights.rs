@@ -12,6 +12,13 @@ use snell::sampler::SampleRng;
 use snell::scene::Scene;
 use std::process::Command;
 
+/// A sphere light of radius ½ at height 4 over the origin, with no falloff.
+const SPHERE_LIGHT: &str = r#"type = "sphere"
+position = [0, 4, 0]
+radius = 0.5
+intensity = 1
+falloff = "none""#;
+
 /// A white diffuse floor at y = 0, lit only by `light`, with an opaque half-plane
 /// x < 0 at y = 2 when `occluder` says so (and a K_T = ½ one when `half`).
 fn floor_scene(light: &str, occluder: Option<&str>) -> Scene {
@@ -100,11 +107,7 @@ fn cap_integral(p: DVec3, c: DVec3, r: f64, visible: &dyn Fn(DVec3) -> bool) -> 
 
 #[test]
 fn a_sphere_lights_penumbra_matches_the_unoccluded_fraction() {
-    let light = r#"type = "sphere"
-position = [0, 4, 0]
-radius = 0.5
-intensity = 1
-falloff = "none""#;
+    let light = SPHERE_LIGHT;
     let open = floor_scene(light, None);
     let shaded = floor_scene(light, Some("black"));
     let (c, r) = (DVec3::new(0.0, 4.0, 0.0), 0.5);
@@ -160,11 +163,7 @@ falloff = "none""#;
 
 #[test]
 fn a_transmissive_occluder_casts_a_partial_soft_shadow() {
-    let light = r#"type = "sphere"
-position = [0, 4, 0]
-radius = 0.5
-intensity = 1
-falloff = "none""#;
+    let light = SPHERE_LIGHT;
     let open = floor_scene(light, None);
     let half = floor_scene(light, Some("half"));
     // Wholly under the K_T = ½ half-plane: half the light; wholly outside: all.

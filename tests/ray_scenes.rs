@@ -326,6 +326,36 @@ fn the_course_command_line_runs_as_typed() {
     assert!(!dir.path().join("e.bmp").exists());
 }
 
+#[test]
+fn deep_nesting_is_an_error_not_a_stack_overflow() {
+    let dir = tempfile::tempdir().unwrap();
+    let head = "#camera 0 0 5  0 0 -1  0 1 0  0.5\n#material 0 0 0  0 0 0  1 1 1  0 0 0 1  0 0 0  1  -1  !!\n";
+    // 900 lists in lists, and 900 transforms of transforms, hold a sphere.
+    let lists = format!("{head}{}#shape_sphere 0  0 0 0  1\n{}", "#shape_list_begin\n".repeat(900), "#shape_list_end\n".repeat(900));
+    assert_eq!(Scene::load(&write(dir.path(), "lists.ray", &lists)).unwrap().accel.primitive_count(), 1);
+    let affine = format!("{head}{}#shape_sphere 0  0 0 0  1\n", "#static_affine 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n".repeat(900));
+    assert_eq!(Scene::load(&write(dir.path(), "affine.ray", &affine)).unwrap().accel.primitive_count(), 1);
+    // 100,000 deep: refused at the line where it passes the limit.
+    let deep = format!("{head}{}", "#shape_list_begin\n".repeat(100_000));
+    let e = Scene::load(&write(dir.path(), "deep.ray", &deep)).err().unwrap().to_string();
+    assert!(e.contains("deep.ray:1003:1: shapes nest deeper than 1000 levels"), "{e}");
+}
+
+#[test]
+fn toml_prototypes_nest_only_so_deep() {
+    let mut text = String::from("[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n[materials.m]\ndiffuse = 1\n");
+    for i in 0..100 {
+        text += &format!("[prototypes.p{i}]\nshapes = [{{ type = \"instance\", prototype = \"p{}\" }}]\n", i + 1);
+    }
+    text += "[prototypes.p100]\nshapes = [{ type = \"sphere\", material = \"m\", center = [0, 0, 0], radius = 1 }]\n";
+    let deep = format!("{text}[[shapes]]\ntype = \"instance\"\nprototype = \"p0\"\n");
+    let e = Scene::parse(&deep, Path::new("p.toml"), Path::new(".")).err().unwrap().to_string();
+    assert!(e.contains("prototypes nest deeper than 64"), "{e}");
+    // 40 deep is fine.
+    let ok = format!("{text}[[shapes]]\ntype = \"instance\"\nprototype = \"p60\"\n");
+    assert_eq!(Scene::parse(&ok, Path::new("p.toml"), Path::new(".")).unwrap().accel.primitive_count(), 1);
+}
+
 /// A `.ray` sub-file of a 100 × 50 grid of quads: 10,000 triangles.
 pub fn grid_mesh_ray() -> String {
     let mut t = String::from("#material 0 0 0  0.1 0.1 0.1  0.7 0.7 0.7  0 0 0 1  0 0 0  1  -1  !!\n");

@@ -35,6 +35,18 @@ fn close(a: Vec3A, b: DVec3, tol: f64) -> bool {
     (a.as_dvec3() - b).length() <= tol
 }
 
+/// One solid of each kind, about the size of a unit sphere.
+fn four_solids() -> [SolidShape; 4] {
+    [
+        SolidShape::Block(Block {
+            half: DVec3::new(1.0, 0.5, 0.75),
+        }),
+        SolidShape::Frustum(Frustum::cylinder(0.8, 1.5)),
+        SolidShape::Frustum(Frustum::cone(0.9, 1.6)),
+        SolidShape::Torus(Torus { ring: 1.0, tube: 0.3 }),
+    ]
+}
+
 /// A transform with rotation, non-uniform scale and translation.
 fn skewed() -> DAffine3 {
     DAffine3::from_scale_rotation_translation(
@@ -182,14 +194,7 @@ fn world_inside(shape: &SolidShape, m: DAffine3) -> impl Fn(DVec3) -> bool + '_ 
 
 #[test]
 fn random_rays_match_an_f64_reference_under_transforms() {
-    let shapes = [
-        SolidShape::Block(Block {
-            half: DVec3::new(1.0, 0.5, 0.75),
-        }),
-        SolidShape::Frustum(Frustum::cylinder(0.8, 1.5)),
-        SolidShape::Frustum(Frustum::cone(0.9, 1.6)),
-        SolidShape::Torus(Torus { ring: 1.0, tube: 0.3 }),
-    ];
+    let shapes = four_solids();
     let mut rng = SampleRng::new(7, 0, 0);
     let mut u = || rng.uniform() as f64;
     for shape in &shapes {
@@ -297,14 +302,7 @@ fn torus_matches_the_reference_along_grazing_and_tangent_rays() {
 
 #[test]
 fn spawned_rays_never_hit_their_own_origin() {
-    let shapes = [
-        SolidShape::Block(Block {
-            half: DVec3::new(1.0, 0.5, 0.75),
-        }),
-        SolidShape::Frustum(Frustum::cylinder(0.8, 1.5)),
-        SolidShape::Frustum(Frustum::cone(0.9, 1.6)),
-        SolidShape::Torus(Torus { ring: 1.0, tube: 0.3 }),
-    ];
+    let shapes = four_solids();
     let mut rng = SampleRng::new(3, 1, 0);
     for shape in &shapes {
         for scale in [1e-4, 1.0, 1e4] {

@@ -380,11 +380,7 @@ fn light(ctx: &Ctx, def: &LightDef) -> Result<Light, String> {
     };
     let falloff = match &def.falloff {
         None | Some(FalloffDef::Named(FalloffName::InverseSquare)) => Falloff::InverseSquare,
-        Some(FalloffDef::Named(FalloffName::None)) => Falloff::Classic {
-            constant: 1.0,
-            linear: 0.0,
-            quadratic: 0.0,
-        },
+        Some(FalloffDef::Named(FalloffName::None)) => Falloff::NONE,
         Some(FalloffDef::Classic(c)) => {
             let get = |v: &Option<NonNegative>| v.map_or(0.0, |x| x.0) as f32;
             let f = Falloff::Classic {
@@ -453,6 +449,10 @@ fn transform(def: &Option<TransformDef>) -> Result<Transform, String> {
     Transform::new(m).ok_or_else(|| "transform: the matrix is singular".into())
 }
 
+/// Prototypes placing prototypes deeper than this are refused (each level is a
+/// frame of the lowering's recursion).
+const MAX_PROTOTYPE_NESTING: usize = 64;
+
 /// What lowering a shape needs besides the shape: material names, and the
 /// prototypes that instances place, each built into its BVH once.
 struct Shapes<'a> {
@@ -486,6 +486,12 @@ impl Shapes<'_> {
         })?;
         if self.building.borrow().contains(key) {
             return Err(ctx.invalid(name.span(), format!("prototype `{key}` contains itself")));
+        }
+        if self.building.borrow().len() >= MAX_PROTOTYPE_NESTING {
+            return Err(ctx.invalid(
+                name.span(),
+                format!("prototypes nest deeper than {MAX_PROTOTYPE_NESTING} (an instance of a prototype of an instance …)"),
+            ));
         }
         self.building.borrow_mut().push(key.clone());
         let mut geometry = Geometry::default();

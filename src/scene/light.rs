@@ -64,6 +64,13 @@ pub enum Falloff {
 }
 
 impl Falloff {
+    /// No falloff: 1 / (1 + 0·d + 0·d²).
+    pub const NONE: Falloff = Falloff::Classic {
+        constant: 1.0,
+        linear: 0.0,
+        quadratic: 0.0,
+    };
+
     #[inline]
     pub fn factor(&self, d: f32) -> f32 {
         match *self {

@@ -20,11 +20,7 @@ pub(super) fn lower(nff: Nff, path: &Path) -> Result<Scene, SceneError> {
             intensity: rgb_illuminant(l.rgb).scaled(level),
             specular: None,
             ambient: Spectrum::ZERO,
-            falloff: Falloff::Classic {
-                constant: 1.0,
-                linear: 0.0,
-                quadratic: 0.0,
-            },
+            falloff: Falloff::NONE,
         })
         .collect();
     let ambient = if lights.is_empty() {

@@ -178,11 +178,7 @@ fn headlight(camera: &Camera) -> Light {
         intensity: rgb_illuminant([1.0; 3]),
         specular: None,
         ambient: Spectrum::ZERO,
-        falloff: Falloff::Classic {
-            constant: 1.0,
-            linear: 0.0,
-            quadratic: 0.0,
-        },
+        falloff: Falloff::NONE,
     }
 }
 
@@ -193,11 +189,7 @@ fn light(l: &RayLight) -> Result<Light, String> {
             .ok_or_else(|| format!("the light's {what} must not be zero"))
     };
     let falloff = match l.attenuation {
-        None => Falloff::Classic {
-            constant: 1.0,
-            linear: 0.0,
-            quadratic: 0.0,
-        },
+        None => Falloff::NONE,
         Some([ca, la, qa]) => {
             if ca + la + qa <= 0.0 {
                 return Err("the light's attenuation (ca, la, qa) is all zero: 1 / (ca + la d + qa d²) needs one above 0".into());

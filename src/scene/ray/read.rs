@@ -22,7 +22,13 @@ struct Reader<'d, 'a> {
     file: RayFile,
     /// The furthest part seen so far (V4's order).
     part: Part,
+    /// How deep the shape being read is nested (lists, transforms, booleans).
+    depth: usize,
 }
+
+/// Shapes nested deeper than this (lists in lists, transforms of transforms) are
+/// refused: each level is a frame of the reader's and the lowering's recursion.
+pub const MAX_SHAPE_NESTING: usize = 1000;
 
 /// Read `text` (the file at `path`).
 pub fn read(text: &str, path: &Path) -> Result<RayFile, SceneError> {
@@ -39,6 +45,7 @@ pub fn read(text: &str, path: &Path) -> Result<RayFile, SceneError> {
             ..Default::default()
         },
         part: Part::Global,
+        depth: 0,
     };
     while r.next < r.ds.len() {
         r.top()?;
@@ -346,6 +353,20 @@ impl<'d, 'a> Reader<'d, 'a> {
     /// One shape directive (with what it contains), or None for a directive that
     /// adds nothing (an empty list).
     fn shape(&mut self) -> Result<Option<Placed>, SceneError> {
+        let d = &self.ds[self.next];
+        if self.depth >= MAX_SHAPE_NESTING {
+            return Err(self.error(
+                d.at,
+                format!("shapes nest deeper than {MAX_SHAPE_NESTING} levels (lists, transforms, booleans) here"),
+            ));
+        }
+        self.depth += 1;
+        let shape = self.shape_here();
+        self.depth -= 1;
+        shape
+    }
+
+    fn shape_here(&mut self) -> Result<Option<Placed>, SceneError> {
         let d = &self.ds[self.next];
         self.next += 1;
         let mut a = self.args(d);
