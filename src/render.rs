@@ -6,7 +6,7 @@
 //! added into the film in row order, so the image has the same bits for any number
 //! of threads, and a crop the same bits as the whole image there.
 
-use crate::film::{Accum, Film, FilmSample, FilmSpec, Layers, Window};
+use crate::film::{Accum, Albedo, Film, FilmSample, FilmSpec, Layers, Window};
 use crate::integrator::{CameraSample, Integrator, PixelSample, RayCounts};
 use crate::sampler::{SampleRng, jitter, strata};
 use crate::scene::{Camera, Scene};
@@ -111,6 +111,10 @@ pub fn render_until(
 pub fn film_spec(scene: &Scene, settings: &RenderSettings, options: &FilmOptions) -> FilmSpec {
     let d65 = illuminant(Illuminant::D65);
     let y65 = d65.luminance();
+    let lit = |r: &Spectrum, b: &Spectrum| {
+        Spectrum::from_fn(|l| (r.eval(l as f32) * b.eval(l as f32) * d65.eval(l as f32)) as f64 / y65).xyz()
+    };
+    let one = Spectrum::Constant(1.0);
     let albedo = scene
         .materials
         .iter()
@@ -120,7 +124,14 @@ pub fn film_spec(scene: &Scene, settings: &RenderSettings, options: &FilmOptions
             } else {
                 m.diffuse.clone()
             };
-            Spectrum::from_fn(|l| (r.eval(l as f32) * d65.eval(l as f32)) as f64 / y65).xyz()
+            match &m.textures[1] {
+                Some(texture) if !m.diffuse.is_zero() => Albedo::Textured {
+                    texture: texture.clone(),
+                    basis: crate::spectrum::rgb_basis().each_ref().map(|b| lit(&r, b)),
+                    plain: lit(&r, &one),
+                },
+                _ => Albedo::Fixed(lit(&r, &one)),
+            }
         })
         .collect();
     FilmSpec::new(

@@ -105,3 +105,68 @@ radius = 1
         }
     }
 }
+
+#[test]
+fn the_albedo_pass_carries_the_texture() {
+    use snell::film::{Aov, Layers, Pass};
+    use snell::render::{FilmOptions, render_film};
+    // A 2 × 2 checker of red and blue seen straight from above, filling the frame.
+    let s = scene(
+        r#"
+[camera]
+position = [0, 5, 0]
+look_at = [0, 0, 0]
+up = [0, 0, -1]
+fov = 20
+resolution = [32, 32]
+[materials.floor]
+diffuse = 1
+diffuse_texture = { checker = [2, 2], even = [0.8, 0.2, 0.1], odd = [0.1, 0.3, 0.9] }
+[[lights]]
+type = "point"
+position = [0, 5, 0]
+intensity = 1
+[[shapes]]
+type = "triangles"
+material = "floor"
+vertices = [[-1, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1]]
+indices = [[0, 2, 1], [0, 3, 2]]
+uvs = [[0, 1], [1, 1], [1, 0], [0, 0]]
+"#,
+    );
+    let set = crate::common::settings(&s, RenderOptions::default());
+    let options = FilmOptions {
+        layers: Layers {
+            aovs: vec![Aov::Albedo],
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let film = render_film(&s, &set, &options, &|| {}, &|| false).unwrap().film;
+    let albedo = &film.passes.iter().find(|(p, _)| *p == Pass::AlbedoXyz).unwrap().1;
+    // XYZ of linear sRGB (IEC 61966-2-1).
+    let xyz = |rgb: [f64; 3]| -> [f64; 3] {
+        let m = [[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]];
+        std::array::from_fn(|r| (0..3).map(|c| m[r][c] * rgb[c]).sum())
+    };
+    let (red, blue) = (xyz([0.8, 0.2, 0.1]), xyz([0.1, 0.3, 0.9]));
+    let (mut seen_red, mut seen_blue) = (0, 0);
+    for py in 0..32 {
+        for px in 0..32 {
+            // Away from the squares' edges (the centre lines) and the frame's.
+            if (12..20).contains(&px) || (12..20).contains(&py) || px < 2 || py < 2 || px > 29 || py > 29 {
+                continue;
+            }
+            let i = (py * 32 + px) as usize;
+            // u grows to the right; v = 1 at the top of the image (the −z side).
+            let even = (px < 16) != (py < 16);
+            let want = if even { red } else { blue };
+            let got = &albedo[3 * i..3 * i + 3];
+            for k in 0..3 {
+                assert!((got[k] as f64 - want[k]).abs() < 3e-3, "pixel ({px}, {py}): {got:?} against {want:?}");
+            }
+            if even { seen_red += 1 } else { seen_blue += 1 }
+        }
+    }
+    assert!(seen_red > 100 && seen_blue > 100);
+}

@@ -165,6 +165,38 @@ impl Layers {
     }
 }
 
+/// A material's albedo as XYZ under D65 of unit luminance: fixed, or K_D times a
+/// texture, whose texel's spectrum is Σ w_k basis_k(λ) (the RGB upsampling, linear in
+/// the RGB before its clamp): then the XYZ is Σ w_k XYZ(D65 · K_D · basis_k).
+#[derive(Clone, Debug)]
+pub enum Albedo {
+    Fixed([f64; 3]),
+    Textured {
+        texture: std::sync::Arc<crate::texture::Texture>,
+        /// XYZ of D65 · K_D · basis_k, for k = r, g, b.
+        basis: [[f64; 3]; 3],
+        /// XYZ of D65 · K_D: a grey texel is a constant spectrum, as the renderer
+        /// takes it.
+        plain: [f64; 3],
+    },
+}
+
+impl Albedo {
+    pub fn at(&self, uv: glam::Vec2) -> [f64; 3] {
+        match self {
+            Albedo::Fixed(xyz) => *xyz,
+            Albedo::Textured { texture, basis, plain } => {
+                let rgb = texture.rgb(uv);
+                if rgb[0] == rgb[1] && rgb[1] == rgb[2] {
+                    return plain.map(|v| v * rgb[0].clamp(0.0, 1.0) as f64);
+                }
+                let w = crate::spectrum::rgb_basis_weights(rgb);
+                std::array::from_fn(|i| (0..3).map(|k| w[k] as f64 * basis[k][i]).sum())
+            }
+        }
+    }
+}
+
 /// Everything that decides the film's layout: the full image, the window rendered,
 /// the filter and the layers.
 #[derive(Clone, Debug)]
@@ -178,7 +210,7 @@ pub struct FilmSpec {
     pub layers: Layers,
     /// Each material's reflectance (K_D, or K_S + K_T where K_D is zero) as XYZ under
     /// D65 of unit luminance, for the albedo pass.
-    pub albedo: Vec<[f64; 3]>,
+    pub albedo: Vec<Albedo>,
     /// Where each quantity sits in a pixel's sums (from `layers`, computed once).
     offsets: Offsets,
 }
@@ -307,7 +339,7 @@ fn add_id(map: &mut IdWeights, id: u32, w: f64) {
 }
 
 impl FilmSpec {
-    pub fn new(width: u32, height: u32, window: Window, filter: Filter, layers: Layers, albedo: Vec<[f64; 3]>) -> Self {
+    pub fn new(width: u32, height: u32, window: Window, filter: Filter, layers: Layers, albedo: Vec<Albedo>) -> Self {
         let offsets = Offsets::new(&layers);
         FilmSpec {
             width,
@@ -385,7 +417,8 @@ impl FilmSpec {
             d[2..5].copy_from_slice(&v.p.to_array().map(f64::from));
             d[5..8].copy_from_slice(&n.to_array().map(f64::from));
             d[8..11].copy_from_slice(&ng.to_array().map(f64::from));
-            d[11..14].copy_from_slice(&self.albedo.get(v.material as usize).copied().unwrap_or([0.0; 3]));
+            let albedo = self.albedo.get(v.material as usize).map_or([0.0; 3], |a| a.at(v.uv));
+            d[11..14].copy_from_slice(&albedo);
         }
         if let (Some(at), Some(v)) = (o.reflect, &s.first) {
             values[at..at + 3].copy_from_slice(&v.reflect);

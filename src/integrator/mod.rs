@@ -249,6 +249,8 @@ pub struct VisibleSurface {
     pub facing: f32,
     pub object: u32,
     pub material: u32,
+    /// Texture coordinates (for a textured albedo).
+    pub uv: glam::Vec2,
     /// XYZ of K_S I_R and K_T I_T at this hit, when the integrator keeps them
     /// ([`Integrator::with_terms`]); zero otherwise.
     pub reflect: [f64; 3],
@@ -393,6 +395,7 @@ impl<'a> Integrator<'a> {
                         facing,
                         object: hit.object,
                         material: hit.material,
+                        uv: hit.uv,
                         reflect,
                         refract,
                     }),
