@@ -77,6 +77,7 @@ pub(super) fn build(text: &str, path: &Path, base: &Path) -> Result<Scene, Scene
         let mut m =
             material(&ctx, def.get_ref()).map_err(|m| ctx.invalid(def.span(), format!("material `{name}`: {m}")))?;
         m.name = name.clone();
+        m.textures = textures(&ctx, name, def.get_ref())?;
         materials.push(m);
     }
 
@@ -259,31 +260,43 @@ pub fn parse_spectrum_csv(text: &str, path: &Path) -> Result<Vec<(f64, f64)>, St
     Ok(samples)
 }
 
-fn texture(ctx: &Ctx, def: &Option<toml::Spanned<TextureDef>>) -> Result<Option<std::sync::Arc<crate::texture::Texture>>, String> {
-    let Some(def) = def else {
-        return Ok(None);
-    };
-    Ok(Some(match def.get_ref() {
+fn texture(ctx: &Ctx, def: &TextureDef) -> Result<std::sync::Arc<crate::texture::Texture>, String> {
+    Ok(match def {
         TextureDef::File(name) => ctx.textures.borrow_mut().image(&ctx.resolve(name))?,
         TextureDef::Checker(c) => std::sync::Arc::new(crate::texture::Texture::Checker {
             squares: glam::Vec2::new(c.checker[0].0 as f32, c.checker[1].0 as f32),
             even: c.even.map(|v| v.0 as f32),
             odd: c.odd.map(|v| v.0 as f32),
         }),
-    }))
+    })
+}
+
+/// A material's textures, for K_A, K_D, K_S and K_T, each error at its key.
+fn textures(ctx: &Ctx, name: &str, def: &MaterialDef) -> Result<[Option<std::sync::Arc<crate::texture::Texture>>; 4], SceneError> {
+    let mut out: [Option<std::sync::Arc<crate::texture::Texture>>; 4] = Default::default();
+    let keys = [
+        ("ambient_texture", &def.ambient_texture),
+        ("diffuse_texture", &def.diffuse_texture),
+        ("specular_texture", &def.specular_texture),
+        ("transmission_texture", &def.transmission_texture),
+    ];
+    for (slot, (key, t)) in keys.into_iter().enumerate() {
+        if let Some(t) = t {
+            out[slot] = Some(
+                texture(ctx, t.get_ref()).map_err(|m| ctx.invalid(t.span(), format!("material `{name}`: {key}: {m}")))?,
+            );
+        }
+    }
+    Ok(out)
 }
 
 fn material(ctx: &Ctx, def: &MaterialDef) -> Result<Material, String> {
-    let textures = [
-        texture(ctx, &def.ambient_texture).map_err(|m| format!("ambient_texture: {m}"))?,
-        texture(ctx, &def.diffuse_texture).map_err(|m| format!("diffuse_texture: {m}"))?,
-        texture(ctx, &def.specular_texture).map_err(|m| format!("specular_texture: {m}"))?,
-        texture(ctx, &def.transmission_texture).map_err(|m| format!("transmission_texture: {m}"))?,
-    ];
+    let textured = [&def.ambient_texture, &def.diffuse_texture, &def.specular_texture, &def.transmission_texture]
+        .map(Option::is_some);
     // A texture with no reflectance to multiply multiplies 1.
     let refl = |d: &Option<SpectrumDef>, what: &str, slot: usize| match d {
         Some(d) => spectrum(ctx, d, SpectrumKind::Reflectance).map_err(|m| format!("{what}: {m}")),
-        None if textures[slot].is_some() => Ok(Spectrum::Constant(1.0)),
+        None if textured[slot] => Ok(Spectrum::Constant(1.0)),
         None => Ok(Spectrum::ZERO),
     };
     Ok(Material {
@@ -301,7 +314,7 @@ fn material(ctx: &Ctx, def: &MaterialDef) -> Result<Material, String> {
         two_sided: false,
         absorption: absorption(ctx, def)?,
         priority: def.priority.unwrap_or(0),
-        textures: textures.clone(),
+        textures: Default::default(),
     })
 }
 
