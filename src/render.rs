@@ -193,8 +193,16 @@ impl<'a> SampleMaker<'a> {
             index: s,
             count: settings.spp,
         };
-        let (xyz, sample) =
-            trace_sample(self.integrator, &ray, wl, &mut rng, Some(pixel), self.transparent_background, tally, (x, y, s));
+        let (xyz, sample) = trace_sample(
+            self.integrator,
+            &ray,
+            wl,
+            &mut rng,
+            Some(pixel),
+            self.transparent_background,
+            tally,
+            (x, y, s),
+        );
         if let Some(xyz) = xyz {
             self.spec.fill(out, fx as f64, fy as f64, wl, xyz, &sample);
         }
@@ -348,7 +356,8 @@ fn render_corners(
                     let wl = wavelengths.sample(rng.uniform());
                     let ray = camera.ray(x as f32, y as f32);
                     // A corner whose radiance is not finite counts as black.
-                    let (xyz, sample) = trace_sample(&integrator, &ray, wl, &mut rng, None, false, &mut tally, (x, y, 0));
+                    let (xyz, sample) =
+                        trace_sample(&integrator, &ray, wl, &mut rng, None, false, &mut tally, (x, y, 0));
                     (xyz.unwrap_or([0.0; 3]), sample.first.is_some())
                 })
                 .collect();

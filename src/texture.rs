@@ -31,7 +31,11 @@ pub enum Texture {
     Image(Image),
     /// `squares` checks across u and v, alternating `even` (where the square's
     /// indices add up to an even number, as at uv = 0) and `odd`.
-    Checker { squares: Vec2, even: [f32; 3], odd: [f32; 3] },
+    Checker {
+        squares: Vec2,
+        even: [f32; 3],
+        odd: [f32; 3],
+    },
 }
 
 /// An image in linear RGB, its rows from the bottom up.
@@ -45,8 +49,7 @@ pub struct Image {
 impl Image {
     /// Read and decode an image file.
     pub fn load(path: &Path) -> Result<Image, String> {
-        let bytes =
-            crate::input::read_bytes(path, MAX_TEXTURE_BYTES, "a texture").map_err(|e| e.to_string())?;
+        let bytes = crate::input::read_bytes(path, MAX_TEXTURE_BYTES, "a texture").map_err(|e| e.to_string())?;
         let reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
             .with_guessed_format()
             .map_err(|e| format!("cannot read texture {}: {e}", path.display()))?;
@@ -73,7 +76,11 @@ impl Image {
             // Row 0 of the file is the top: store bottom-up.
             texels[(h - 1 - y as usize) * w + x as usize] = [lin.red, lin.green, lin.blue];
         }
-        Ok(Image { width: w, height: h, texels })
+        Ok(Image {
+            width: w,
+            height: h,
+            texels,
+        })
     }
 
     /// A texture from linear RGB texels, rows bottom-up (for tests and tools).

@@ -189,7 +189,11 @@ intensity = 1"#;
         let mut sum = 0.0;
         for i in 0..n {
             for j in 0..n {
-                let q = DVec3::new(-0.5 + (i as f64 + 0.5) / n as f64, 1.5, -0.5 + (j as f64 + 0.5) / n as f64);
+                let q = DVec3::new(
+                    -0.5 + (i as f64 + 0.5) / n as f64,
+                    1.5,
+                    -0.5 + (j as f64 + 0.5) / n as f64,
+                );
                 let v = q - p;
                 let d2 = v.length_squared();
                 let cos = v.y / d2.sqrt();
@@ -200,9 +204,17 @@ intensity = 1"#;
     };
     // The same point's luminance under a point light of intensity 1 straight above
     // at distance 1 is the unit the ratio is measured in.
-    let unit = luminance_at(&floor_scene(r#"type = "point"
+    let unit = luminance_at(
+        &floor_scene(
+            r#"type = "point"
 position = [0, 1, 0]
-intensity = 1"#, None), DVec3::ZERO, 1, 0);
+intensity = 1"#,
+            None,
+        ),
+        DVec3::ZERO,
+        1,
+        0,
+    );
     for x in [0.0, 0.4, 1.0, 2.0] {
         let p = DVec3::new(x, 0.0, 0.3);
         let want = quad(p);

@@ -132,8 +132,14 @@ fn every_v4_directive_parses_into_what_it_says() {
     assert_eq!(scene.objects.len(), 12, "{:?}", scene.objects);
     assert_eq!(scene.accel.primitive_count(), 13);
     let warnings = scene.warnings.join("\n");
-    assert!(warnings.contains("all.ray:16:1: key file motion.key is not read"), "{warnings}");
-    assert!(warnings.contains("all.ray:33:1: #dynamic_affine walk is animated"), "{warnings}");
+    assert!(
+        warnings.contains("all.ray:16:1: key file motion.key is not read"),
+        "{warnings}"
+    );
+    assert!(
+        warnings.contains("all.ray:33:1: #dynamic_affine walk is animated"),
+        "{warnings}"
+    );
     // The camera's field of view is the full vertical angle in radians.
     assert!((scene.camera.fov_degrees() - 0.6f32.to_degrees()).abs() < 1e-3);
     assert!(scene.inputs.iter().any(|p| p.ends_with("tex.png")) && scene.inputs.iter().any(|p| p.ends_with("sub.ray")));
@@ -222,7 +228,10 @@ fn the_three_dialects_lower_to_the_same_scene() {
     for (name, film) in &images[1..] {
         for (i, (a, b)) in v2.xyz.iter().zip(&film.xyz).enumerate() {
             for k in 0..3 {
-                assert!((a[k] - b[k]).abs() <= 1e-6 * a[k].abs().max(1.0), "{name}: pixel {i}: {a:?} vs {b:?}");
+                assert!(
+                    (a[k] - b[k]).abs() <= 1e-6 * a[k].abs().max(1.0),
+                    "{name}: pixel {i}: {a:?} vs {b:?}"
+                );
             }
         }
     }
@@ -277,7 +286,10 @@ fn instances_hit_where_the_flattened_geometry_does() {
     for y in 0..90 {
         for x in 0..120 {
             let r: Ray = cam.ray(x as f32 + 0.5, y as f32 + 0.5);
-            match (a.accel.closest_hit(&r, f32::INFINITY), b.accel.closest_hit(&r, f32::INFINITY)) {
+            match (
+                a.accel.closest_hit(&r, f32::INFINITY),
+                b.accel.closest_hit(&r, f32::INFINITY),
+            ) {
                 (None, None) => misses += 1,
                 (Some(h), Some(g)) => {
                     hits += 1;
@@ -287,7 +299,11 @@ fn instances_hit_where_the_flattened_geometry_does() {
                 }
                 // A ray through an edge shared by two triangles may round either
                 // way in two different frames; none does on this grid.
-                (h, g) => panic!("pixel {x},{y}: instance {:?}, flattened {:?}", h.map(|h| h.t), g.map(|g| g.t)),
+                (h, g) => panic!(
+                    "pixel {x},{y}: instance {:?}, flattened {:?}",
+                    h.map(|h| h.t),
+                    g.map(|g| g.t)
+                ),
             }
         }
     }
@@ -300,14 +316,44 @@ fn the_course_command_line_runs_as_typed() {
     write(dir.path(), "v4.ray", V4);
     for (args, out) in [
         (
-            vec!["--in", "v4.ray", "--out", "a.bmp", "--width", "32", "--height", "24", "--rLimit", "3", "--cutOff", "0.001", "--lSamples", "4"],
+            vec![
+                "--in",
+                "v4.ray",
+                "--out",
+                "a.bmp",
+                "--width",
+                "32",
+                "--height",
+                "24",
+                "--rLimit",
+                "3",
+                "--cutOff",
+                "0.001",
+                "--lSamples",
+                "4",
+            ],
             "a.bmp",
         ),
-        (vec!["render", "--in", "v4.ray", "--out", "b.png", "--width", "32", "--height", "24"], "b.png"),
-        (vec!["render", "v4.ray", "--out", "c.jpg", "--width", "32", "--height", "24"], "c.jpg"),
-        (vec!["render", "v4.ray", "-o", "d.exr", "--width", "32", "--height", "24"], "d.exr"),
+        (
+            vec![
+                "render", "--in", "v4.ray", "--out", "b.png", "--width", "32", "--height", "24",
+            ],
+            "b.png",
+        ),
+        (
+            vec!["render", "v4.ray", "--out", "c.jpg", "--width", "32", "--height", "24"],
+            "c.jpg",
+        ),
+        (
+            vec!["render", "v4.ray", "-o", "d.exr", "--width", "32", "--height", "24"],
+            "d.exr",
+        ),
     ] {
-        let o = Command::new(snell_bin()).args(&args).current_dir(dir.path()).output().unwrap();
+        let o = Command::new(snell_bin())
+            .args(&args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
         assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
         let bytes = std::fs::read(dir.path().join(out)).unwrap();
         if out != "d.exr" {
@@ -331,29 +377,66 @@ fn deep_nesting_is_an_error_not_a_stack_overflow() {
     let dir = tempfile::tempdir().unwrap();
     let head = "#camera 0 0 5  0 0 -1  0 1 0  0.5\n#material 0 0 0  0 0 0  1 1 1  0 0 0 1  0 0 0  1  -1  !!\n";
     // 900 lists in lists, and 900 transforms of transforms, hold a sphere.
-    let lists = format!("{head}{}#shape_sphere 0  0 0 0  1\n{}", "#shape_list_begin\n".repeat(900), "#shape_list_end\n".repeat(900));
-    assert_eq!(Scene::load(&write(dir.path(), "lists.ray", &lists)).unwrap().accel.primitive_count(), 1);
-    let affine = format!("{head}{}#shape_sphere 0  0 0 0  1\n", "#static_affine 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n".repeat(900));
-    assert_eq!(Scene::load(&write(dir.path(), "affine.ray", &affine)).unwrap().accel.primitive_count(), 1);
+    let lists = format!(
+        "{head}{}#shape_sphere 0  0 0 0  1\n{}",
+        "#shape_list_begin\n".repeat(900),
+        "#shape_list_end\n".repeat(900)
+    );
+    assert_eq!(
+        Scene::load(&write(dir.path(), "lists.ray", &lists))
+            .unwrap()
+            .accel
+            .primitive_count(),
+        1
+    );
+    let affine = format!(
+        "{head}{}#shape_sphere 0  0 0 0  1\n",
+        "#static_affine 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n".repeat(900)
+    );
+    assert_eq!(
+        Scene::load(&write(dir.path(), "affine.ray", &affine))
+            .unwrap()
+            .accel
+            .primitive_count(),
+        1
+    );
     // 100,000 deep: refused at the line where it passes the limit.
     let deep = format!("{head}{}", "#shape_list_begin\n".repeat(100_000));
-    let e = Scene::load(&write(dir.path(), "deep.ray", &deep)).err().unwrap().to_string();
-    assert!(e.contains("deep.ray:1003:1: shapes nest deeper than 1000 levels"), "{e}");
+    let e = Scene::load(&write(dir.path(), "deep.ray", &deep))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("deep.ray:1003:1: shapes nest deeper than 1000 levels"),
+        "{e}"
+    );
 }
 
 #[test]
 fn toml_prototypes_nest_only_so_deep() {
     let mut text = String::from("[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n[materials.m]\ndiffuse = 1\n");
     for i in 0..100 {
-        text += &format!("[prototypes.p{i}]\nshapes = [{{ type = \"instance\", prototype = \"p{}\" }}]\n", i + 1);
+        text += &format!(
+            "[prototypes.p{i}]\nshapes = [{{ type = \"instance\", prototype = \"p{}\" }}]\n",
+            i + 1
+        );
     }
     text += "[prototypes.p100]\nshapes = [{ type = \"sphere\", material = \"m\", center = [0, 0, 0], radius = 1 }]\n";
     let deep = format!("{text}[[shapes]]\ntype = \"instance\"\nprototype = \"p0\"\n");
-    let e = Scene::parse(&deep, Path::new("p.toml"), Path::new(".")).err().unwrap().to_string();
+    let e = Scene::parse(&deep, Path::new("p.toml"), Path::new("."))
+        .err()
+        .unwrap()
+        .to_string();
     assert!(e.contains("prototypes nest deeper than 64"), "{e}");
     // 40 deep is fine.
     let ok = format!("{text}[[shapes]]\ntype = \"instance\"\nprototype = \"p60\"\n");
-    assert_eq!(Scene::parse(&ok, Path::new("p.toml"), Path::new(".")).unwrap().accel.primitive_count(), 1);
+    assert_eq!(
+        Scene::parse(&ok, Path::new("p.toml"), Path::new("."))
+            .unwrap()
+            .accel
+            .primitive_count(),
+        1
+    );
 }
 
 /// A `.ray` sub-file of a 100 × 50 grid of quads: 10,000 triangles.
@@ -381,7 +464,9 @@ pub fn grid_mesh_ray() -> String {
 fn ten_thousand_instances_of_a_ten_thousand_triangle_mesh_render_in_the_memory_of_one() {
     let dir = tempfile::tempdir().unwrap();
     write(dir.path(), "grid.ray", &grid_mesh_ray());
-    let mut top = String::from("#camera 50 60 130  0 -0.5 -1  0 1 0  0.7\n#light_dir 0.1 0.1 0.1  1 1 1  1 1 1  -1 -2 -1\n#ray_file grid.ray\n");
+    let mut top = String::from(
+        "#camera 50 60 130  0 -0.5 -1  0 1 0  0.7\n#light_dir 0.1 0.1 0.1  1 1 1  1 1 1  -1 -2 -1\n#ray_file grid.ray\n",
+    );
     for j in 0..100 {
         for i in 0..100 {
             top += &format!("#static_affine 1 0 0 0  0 1 0 0  0 0 1 0  {i} 0 {j} 1\n  #ray_file_instance 0\n");
@@ -391,7 +476,13 @@ fn ten_thousand_instances_of_a_ten_thousand_triangle_mesh_render_in_the_memory_o
     // 1e8 triangles flattened would take over 10 GB; the instanced scene renders
     // inside 1 GB of address space.
     let o = Command::new("sh")
-        .args(["-c", &format!("ulimit -v 1000000; exec {} render field.ray -o f.exr --width 64 --height 48 --stats", snell_bin())])
+        .args([
+            "-c",
+            &format!(
+                "ulimit -v 1000000; exec {} render field.ray -o f.exr --width 64 --height 48 --stats",
+                snell_bin()
+            ),
+        ])
         .current_dir(dir.path())
         .output()
         .unwrap();
@@ -421,7 +512,9 @@ fn ray_files(dir: &Path, out: &mut Vec<PathBuf>) {
 #[test]
 fn every_shared_course_scene_renders_or_names_its_missing_include() {
     let Some(dir) = shared_ray_dir() else {
-        eprintln!("SKIPPED every_shared_course_scene_renders_or_names_its_missing_include: ../shared/scenes/ray is not here");
+        eprintln!(
+            "SKIPPED every_shared_course_scene_renders_or_names_its_missing_include: ../shared/scenes/ray is not here"
+        );
         return;
     };
     let mut files = Vec::new();
@@ -435,7 +528,11 @@ fn every_shared_course_scene_renders_or_names_its_missing_include() {
                 // The only error allowed: an include that is not there, named with
                 // the file, line and column that asks for it.
                 let m = e.to_string();
-                let named = m.split(": cannot read ").nth(1).and_then(|r| r.split(": ").next()).map(PathBuf::from);
+                let named = m
+                    .split(": cannot read ")
+                    .nth(1)
+                    .and_then(|r| r.split(": ").next())
+                    .map(PathBuf::from);
                 let named = named.unwrap_or_else(|| panic!("{}: not a missing include: {m}", f.display()));
                 assert!(!named.exists(), "{}: {m}", f.display());
                 assert!(
@@ -451,7 +548,11 @@ fn every_shared_course_scene_renders_or_names_its_missing_include() {
             .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
         let r = render(&scene, &small(&scene), &|| {});
         assert_eq!(r.nonfinite, 0, "{}: NaN or Inf samples", f.display());
-        assert!(r.film.xyz.iter().flatten().all(|v| v.is_finite() && *v >= 0.0), "{}", f.display());
+        assert!(
+            r.film.xyz.iter().flatten().all(|v| v.is_finite() && *v >= 0.0),
+            "{}",
+            f.display()
+        );
     }
     eprintln!("{whole} course scenes load whole, {missing} name a missing include");
     assert_eq!(whole + missing, 35);

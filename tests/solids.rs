@@ -76,10 +76,18 @@ fn box_hits_each_face_at_its_distance_normal_and_uv() {
         assert!(close(h.ng, DVec3::from(n), 1e-6), "{o:?}: n {:?}", h.ng);
     }
     // uv on the +z face: u along x, v along y, each over [0, 1].
-    let h = a.closest_hit(&ray([0.5, 1.0, 10.0], [0.0, 0.0, -1.0]), f32::INFINITY).unwrap();
-    assert!((h.uv.x - 0.75).abs() < 1e-6 && (h.uv.y - 0.75).abs() < 1e-6, "{:?}", h.uv);
+    let h = a
+        .closest_hit(&ray([0.5, 1.0, 10.0], [0.0, 0.0, -1.0]), f32::INFINITY)
+        .unwrap();
+    assert!(
+        (h.uv.x - 0.75).abs() < 1e-6 && (h.uv.y - 0.75).abs() < 1e-6,
+        "{:?}",
+        h.uv
+    );
     // From inside: the far face, its outward normal.
-    let h = a.closest_hit(&ray([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY).unwrap();
+    let h = a
+        .closest_hit(&ray([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 1.0).abs() < 1e-6 && close(h.ng, DVec3::X, 1e-6));
     // Grazing a face in its plane from outside: along the top face's edge line.
     let h = a.closest_hit(&ray([-5.0, 2.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY);
@@ -87,43 +95,70 @@ fn box_hits_each_face_at_its_distance_normal_and_uv() {
         assert!((h.t - 4.0).abs() < 1e-5, "grazing: {}", h.t);
     }
     // Just above it, a miss; just below, a hit on the side.
-    assert!(a.closest_hit(&ray([-5.0, 2.0001, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY).is_none());
-    let h = a.closest_hit(&ray([-5.0, 1.9999, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY).unwrap();
+    assert!(
+        a.closest_hit(&ray([-5.0, 2.0001, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY)
+            .is_none()
+    );
+    let h = a
+        .closest_hit(&ray([-5.0, 1.9999, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 4.0).abs() < 1e-5 && close(h.ng, -DVec3::X, 1e-6));
 }
 
 #[test]
 fn cylinder_and_cone_hit_side_and_caps_at_their_distances() {
-    let cyl = one(&solid(SolidShape::Frustum(Frustum::cylinder(1.0, 2.0)), DAffine3::IDENTITY));
+    let cyl = one(&solid(
+        SolidShape::Frustum(Frustum::cylinder(1.0, 2.0)),
+        DAffine3::IDENTITY,
+    ));
     // The side, straight on, and its uv (angle and height).
-    let h = cyl.closest_hit(&ray([5.0, 0.5, 0.0], [-1.0, 0.0, 0.0]), f32::INFINITY).unwrap();
+    let h = cyl
+        .closest_hit(&ray([5.0, 0.5, 0.0], [-1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 4.0).abs() < 1e-6 && close(h.ng, DVec3::X, 1e-6));
     assert!(h.uv.x.abs() < 1e-6 && (h.uv.y - 0.75).abs() < 1e-6, "{:?}", h.uv);
     // A chord off the axis: x² + z² = 1 at z = 0.6 gives x = ±0.8.
-    let h = cyl.closest_hit(&ray([5.0, 0.0, 0.6], [-1.0, 0.0, 0.0]), f32::INFINITY).unwrap();
+    let h = cyl
+        .closest_hit(&ray([5.0, 0.0, 0.6], [-1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 4.2).abs() < 1e-6 && close(h.ng, DVec3::new(0.8, 0.0, 0.6), 1e-6));
     // The top cap from above, the bottom from inside.
-    let h = cyl.closest_hit(&ray([0.3, 5.0, 0.2], [0.0, -1.0, 0.0]), f32::INFINITY).unwrap();
+    let h = cyl
+        .closest_hit(&ray([0.3, 5.0, 0.2], [0.0, -1.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 4.0).abs() < 1e-6 && close(h.ng, DVec3::Y, 1e-6));
-    let h = cyl.closest_hit(&ray([0.3, 0.0, 0.2], [0.0, -1.0, 0.0]), f32::INFINITY).unwrap();
+    let h = cyl
+        .closest_hit(&ray([0.3, 0.0, 0.2], [0.0, -1.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 1.0).abs() < 1e-6 && close(h.ng, -DVec3::Y, 1e-6));
     // A ray along the axis, outside the radius: a miss.
-    assert!(cyl.closest_hit(&ray([1.0001, 5.0, 0.0], [0.0, -1.0, 0.0]), f32::INFINITY).is_none());
+    assert!(
+        cyl.closest_hit(&ray([1.0001, 5.0, 0.0], [0.0, -1.0, 0.0]), f32::INFINITY)
+            .is_none()
+    );
 
     // The cone: base radius 1 at y = −1, apex at y = +1. At height y its radius is
     // (1 − y)/2, and its side's outward normal is (2, 1, 0)/√5 in the xy plane.
     let cone = one(&solid(SolidShape::Frustum(Frustum::cone(1.0, 2.0)), DAffine3::IDENTITY));
-    let h = cone.closest_hit(&ray([5.0, 0.0, 0.0], [-1.0, 0.0, 0.0]), f32::INFINITY).unwrap();
+    let h = cone
+        .closest_hit(&ray([5.0, 0.0, 0.0], [-1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 4.5).abs() < 1e-6, "{}", h.t);
     assert!(close(h.ng, DVec3::new(2.0, 1.0, 0.0) / 5f64.sqrt(), 1e-6), "{:?}", h.ng);
-    let h = cone.closest_hit(&ray([0.2, -5.0, 0.1], [0.0, 1.0, 0.0]), f32::INFINITY).unwrap();
+    let h = cone
+        .closest_hit(&ray([0.2, -5.0, 0.1], [0.0, 1.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 4.0).abs() < 1e-6 && close(h.ng, -DVec3::Y, 1e-6));
     // Through the apex region: a ray down the axis meets the apex at y = 1.
-    let h = cone.closest_hit(&ray([0.0, 5.0, 0.0], [0.0, -1.0, 0.0]), f32::INFINITY).unwrap();
+    let h = cone
+        .closest_hit(&ray([0.0, 5.0, 0.0], [0.0, -1.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 4.0).abs() < 1e-5, "apex {}", h.t);
     // A line steeper than the side that crosses both nappes of the infinite cone
     // meets only the solid one.
-    let h = cone.closest_hit(&ray([0.0, 3.0, 0.1], [0.0, -1.0, 0.0]), f32::INFINITY).unwrap();
+    let h = cone
+        .closest_hit(&ray([0.0, 3.0, 0.1], [0.0, -1.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - (3.0 - 0.8)).abs() < 1e-5, "{}", h.t);
 }
 
@@ -134,18 +169,31 @@ fn torus_hits_at_its_analytic_distances() {
         DAffine3::IDENTITY,
     ));
     // Along x through the centre: the tube spans |x| in [1.5, 2.5].
-    let h = t.closest_hit(&ray([5.0, 0.0, 0.0], [-1.0, 0.0, 0.0]), f32::INFINITY).unwrap();
+    let h = t
+        .closest_hit(&ray([5.0, 0.0, 0.0], [-1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 2.5).abs() < 1e-6 && close(h.ng, DVec3::X, 1e-6));
     // From the hole, the inner wall, its normal toward the axis.
-    let h = t.closest_hit(&ray([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY).unwrap();
+    let h = t
+        .closest_hit(&ray([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 1.5).abs() < 1e-6 && close(h.ng, -DVec3::X, 1e-6));
     // Down onto the top of the tube.
-    let h = t.closest_hit(&ray([0.0, 3.0, 2.0], [0.0, -1.0, 0.0]), f32::INFINITY).unwrap();
+    let h = t
+        .closest_hit(&ray([0.0, 3.0, 2.0], [0.0, -1.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 2.5).abs() < 1e-6 && close(h.ng, DVec3::Y, 1e-6));
     // uv: u the angle about y (0 on +x), v the angle about the tube (¼ on top).
-    assert!((h.uv.x - 0.25).abs() < 1e-6 && (h.uv.y - 0.25).abs() < 1e-6, "{:?}", h.uv);
+    assert!(
+        (h.uv.x - 0.25).abs() < 1e-6 && (h.uv.y - 0.25).abs() < 1e-6,
+        "{:?}",
+        h.uv
+    );
     // Down the axis: through the hole.
-    assert!(t.closest_hit(&ray([0.0, 3.0, 0.0], [0.0, -1.0, 0.0]), f32::INFINITY).is_none());
+    assert!(
+        t.closest_hit(&ray([0.0, 3.0, 0.0], [0.0, -1.0, 0.0]), f32::INFINITY)
+            .is_none()
+    );
 }
 
 /// The world distances where the ray goes into or out of a solid, by an
@@ -240,7 +288,11 @@ fn random_rays_match_an_f64_reference_under_transforms() {
                     (w, g) => panic!("{}: reference {w:?}, snell {:?}", shape.name(), g.map(|h| h.t)),
                 }
             }
-            assert!(hits > 50 && checked > 250, "{}: {hits} hits in {checked} rays", shape.name());
+            assert!(
+                hits > 50 && checked > 250,
+                "{}: {hits} hits in {checked} rays",
+                shape.name()
+            );
         }
     }
 }
@@ -277,7 +329,10 @@ fn torus_matches_the_reference_along_grazing_and_tangent_rays() {
             assert_eq!(got.len(), 4, "ring {ring} tube {tube} ε {eps}: {got:?}");
             for (g, w) in got.iter().zip(&want) {
                 // Each crossing to within a few f32 ulps of its distance.
-                assert!((g - w).abs() <= 4.0 * f32::EPSILON as f64 * w.abs() + 1e-7 * tube, "ring {ring} tube {tube} ε {eps}: {g} vs {w}");
+                assert!(
+                    (g - w).abs() <= 4.0 * f32::EPSILON as f64 * w.abs() + 1e-7 * tube,
+                    "ring {ring} tube {tube} ε {eps}: {g} vs {w}"
+                );
             }
             // The reference by bisection (where its sampling step resolves the tube)
             // agrees with the exact formula too.
@@ -291,7 +346,10 @@ fn torus_matches_the_reference_along_grazing_and_tangent_rays() {
         }
         // Tangent to the top of the tube, and just above it: no crossing.
         let o = Vec3A::new(-(ring + tube) as f32 * 3.0, (tube * (1.0 + 1e-4)) as f32, 0.0);
-        assert!(a.closest_hit(&Ray::new(o, Vec3A::X), f32::INFINITY).is_none(), "above the tube");
+        assert!(
+            a.closest_hit(&Ray::new(o, Vec3A::X), f32::INFINITY).is_none(),
+            "above the tube"
+        );
         // Grazing the outer equator (z = ring + tube), tangent in the ring's plane.
         let o = Vec3A::new(-3.0 * ring as f32, 0.0, ((ring + tube) * (1.0 - 1e-5)) as f32);
         let h = a.closest_hit(&Ray::new(o, Vec3A::X), f32::INFINITY);
@@ -311,8 +369,8 @@ fn spawned_rays_never_hit_their_own_origin() {
             let centre = m.transform_point3(DVec3::ZERO);
             let mut fails = 0;
             for _ in 0..2000 {
-                let dir = (DVec3::new(rng.uniform() as f64, rng.uniform() as f64, rng.uniform() as f64) - 0.5)
-                    .normalize();
+                let dir =
+                    (DVec3::new(rng.uniform() as f64, rng.uniform() as f64, rng.uniform() as f64) - 0.5).normalize();
                 let o = centre - dir * 20.0 * scale;
                 let Some(h) = a.closest_hit(&Ray::new(o.as_vec3a(), dir.as_vec3a()), f32::INFINITY) else {
                     continue;
@@ -341,31 +399,60 @@ fn csg_lens_and_ring_cross_where_their_booleans_change() {
     // and a cylinder; their intersection spans |y| ≤ 0.55 on the axis.
     let sph = |y: f32| CsgChild::Sphere(Sphere::new(Vec3A::new(0.0, y, 0.0), 1.5, 0, &Transform::IDENTITY));
     let cyl = |r: f64, h: f64| {
-        CsgChild::Solid(Box::new(solid(SolidShape::Frustum(Frustum::cylinder(r, h)), DAffine3::IDENTITY)))
+        CsgChild::Solid(Box::new(solid(
+            SolidShape::Frustum(Frustum::cylinder(r, h)),
+            DAffine3::IDENTITY,
+        )))
     };
     let lens = Csg::new(CsgOp::Intersection, vec![sph(-0.95), sph(0.95), cyl(1.0, 2.0)]).unwrap();
     let a = accel_of(vec![Primitive::Csg(Box::new(lens))]);
-    let h = a.closest_hit(&ray([0.0, 5.0, 0.0], [0.0, -1.0, 0.0]), f32::INFINITY).unwrap();
-    assert!((h.t - (5.0 - 0.55)).abs() < 1e-5 && close(h.ng, DVec3::Y, 1e-5), "{} {:?}", h.t, h.ng);
+    let h = a
+        .closest_hit(&ray([0.0, 5.0, 0.0], [0.0, -1.0, 0.0]), f32::INFINITY)
+        .unwrap();
+    assert!(
+        (h.t - (5.0 - 0.55)).abs() < 1e-5 && close(h.ng, DVec3::Y, 1e-5),
+        "{} {:?}",
+        h.t,
+        h.ng
+    );
     // From the side at y = 0: the cylinder wall, r = 1 (the spheres reach √(1.5² − 0.95²) = 1.16).
-    let h = a.closest_hit(&ray([5.0, 0.0, 0.0], [-1.0, 0.0, 0.0]), f32::INFINITY).unwrap();
+    let h = a
+        .closest_hit(&ray([5.0, 0.0, 0.0], [-1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 4.0).abs() < 1e-5 && close(h.ng, DVec3::X, 1e-5));
     // The ring: a cylinder of radius 1.1 minus one of radius 1. From outside, the
     // outer wall; from the hole, the inner wall with its normal turned to the hole.
     let ring = Csg::new(CsgOp::Difference, vec![cyl(1.1, 0.3), cyl(1.0, 1.0)]).unwrap();
     let a = accel_of(vec![Primitive::Csg(Box::new(ring))]);
-    let h = a.closest_hit(&ray([5.0, 0.0, 0.0], [-1.0, 0.0, 0.0]), f32::INFINITY).unwrap();
+    let h = a
+        .closest_hit(&ray([5.0, 0.0, 0.0], [-1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 3.9).abs() < 1e-5 && close(h.ng, DVec3::X, 1e-5));
-    let h = a.closest_hit(&ray([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY).unwrap();
-    assert!((h.t - 1.0).abs() < 1e-5 && close(h.ng, -DVec3::X, 1e-5), "{} {:?}", h.t, h.ng);
+    let h = a
+        .closest_hit(&ray([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
+    assert!(
+        (h.t - 1.0).abs() < 1e-5 && close(h.ng, -DVec3::X, 1e-5),
+        "{} {:?}",
+        h.t,
+        h.ng
+    );
     // Down the axis through the hole: nothing.
-    assert!(a.closest_hit(&ray([0.0, 5.0, 0.0], [0.0, -1.0, 0.0]), f32::INFINITY).is_none());
+    assert!(
+        a.closest_hit(&ray([0.0, 5.0, 0.0], [0.0, -1.0, 0.0]), f32::INFINITY)
+            .is_none()
+    );
     // Shadow crossings: in and out of the wall on each side.
     let mut crossings = Vec::new();
-    a.shadow(&ray([-5.0, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY, &mut Default::default(), |_, c| {
-        crossings.push((c.t, c.entering));
-        snell::accel::Crossing::Continue
-    });
+    a.shadow(
+        &ray([-5.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        f32::INFINITY,
+        &mut Default::default(),
+        |_, c| {
+            crossings.push((c.t, c.entering));
+            snell::accel::Crossing::Continue
+        },
+    );
     crossings.sort_by(|a, b| a.0.total_cmp(&b.0));
     let want = [(3.9, true), (4.0, false), (6.0, true), (6.1, false)];
     assert_eq!(crossings.len(), 4, "{crossings:?}");
@@ -377,11 +464,23 @@ fn csg_lens_and_ring_cross_where_their_booleans_change() {
 #[test]
 fn a_box_under_a_mirror_transform_keeps_its_normals_outward() {
     // A reflection (determinant < 0) with scale: normals by the inverse transpose.
-    let m = DAffine3::from_mat3_translation(DMat3::from_diagonal(DVec3::new(-2.0, 1.0, 1.0)), DVec3::new(1.0, 0.0, 0.0));
+    let m = DAffine3::from_mat3_translation(
+        DMat3::from_diagonal(DVec3::new(-2.0, 1.0, 1.0)),
+        DVec3::new(1.0, 0.0, 0.0),
+    );
     let a = one(&solid(SolidShape::Block(Block { half: DVec3::ONE }), m));
     // The box spans x in [−1, 3] in the world.
-    let h = a.closest_hit(&ray([10.0, 0.2, 0.3], [-1.0, 0.0, 0.0]), f32::INFINITY).unwrap();
-    assert!((h.t - 7.0).abs() < 1e-5 && close(h.ng, DVec3::X, 1e-6), "{} {:?}", h.t, h.ng);
-    let h = a.closest_hit(&ray([-10.0, 0.2, 0.3], [1.0, 0.0, 0.0]), f32::INFINITY).unwrap();
+    let h = a
+        .closest_hit(&ray([10.0, 0.2, 0.3], [-1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
+    assert!(
+        (h.t - 7.0).abs() < 1e-5 && close(h.ng, DVec3::X, 1e-6),
+        "{} {:?}",
+        h.t,
+        h.ng
+    );
+    let h = a
+        .closest_hit(&ray([-10.0, 0.2, 0.3], [1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
     assert!((h.t - 9.0).abs() < 1e-5 && close(h.ng, -DVec3::X, 1e-6));
 }

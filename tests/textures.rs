@@ -11,7 +11,12 @@ use snell::texture::{Image, Texture};
 fn lookups_are_bilinear_between_texel_centres_and_wrap() {
     // Rows bottom-up: (0,0) red, (1,0) green; (0,1) blue, (1,1) white.
     let t = Texture::Image(
-        Image::from_texels(2, 2, vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]]).unwrap(),
+        Image::from_texels(
+            2,
+            2,
+            vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]],
+        )
+        .unwrap(),
     );
     let at = |u: f32, v: f32| t.rgb(Vec2::new(u, v));
     assert_eq!(at(0.25, 0.25), [1.0, 0.0, 0.0], "bottom-left texel centre");
@@ -34,19 +39,29 @@ fn checkers_alternate_by_square() {
     assert_eq!(t.rgb(Vec2::new(0.1, 0.1)), [1.0; 3]);
     assert_eq!(t.rgb(Vec2::new(0.3, 0.1)), [0.0; 3]);
     assert_eq!(t.rgb(Vec2::new(0.3, 0.6)), [1.0; 3]);
-    assert_eq!(t.rgb(Vec2::new(-0.1, 0.1)), [0.0; 3], "negative u continues the pattern");
+    assert_eq!(
+        t.rgb(Vec2::new(-0.1, 0.1)),
+        [0.0; 3],
+        "negative u continues the pattern"
+    );
 }
 
 #[test]
 fn image_files_decode_from_srgb() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("t.png");
-    image::RgbImage::from_raw(1, 1, vec![188, 0, 255]).unwrap().save(&p).unwrap();
+    image::RgbImage::from_raw(1, 1, vec![188, 0, 255])
+        .unwrap()
+        .save(&p)
+        .unwrap();
     let t = Texture::Image(Image::load(&p).unwrap());
     let [r, g, b] = t.rgb(Vec2::splat(0.5));
     // The sRGB transfer function (IEC 61966-2-1): 188/255 → 0.5029.
     let want = ((188.0f64 / 255.0 + 0.055) / 1.055).powf(2.4);
-    assert!((r as f64 - want).abs() < 1e-5 && g == 0.0 && (b - 1.0).abs() < 1e-6, "{r} {g} {b}");
+    assert!(
+        (r as f64 - want).abs() < 1e-5 && g == 0.0 && (b - 1.0).abs() < 1e-6,
+        "{r} {g} {b}"
+    );
     // Not an image: a clear error.
     std::fs::write(dir.path().join("x.png"), "not an image").unwrap();
     let e = Image::load(&dir.path().join("x.png")).unwrap_err();
@@ -146,7 +161,11 @@ uvs = [[0, 1], [1, 1], [1, 0], [0, 0]]
     let albedo = &film.passes.iter().find(|(p, _)| *p == Pass::AlbedoXyz).unwrap().1;
     // XYZ of linear sRGB (IEC 61966-2-1).
     let xyz = |rgb: [f64; 3]| -> [f64; 3] {
-        let m = [[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]];
+        let m = [
+            [0.4124, 0.3576, 0.1805],
+            [0.2126, 0.7152, 0.0722],
+            [0.0193, 0.1192, 0.9505],
+        ];
         std::array::from_fn(|r| (0..3).map(|c| m[r][c] * rgb[c]).sum())
     };
     let (red, blue) = (xyz([0.8, 0.2, 0.1]), xyz([0.1, 0.3, 0.9]));
@@ -163,7 +182,10 @@ uvs = [[0, 1], [1, 1], [1, 0], [0, 0]]
             let want = if even { red } else { blue };
             let got = &albedo[3 * i..3 * i + 3];
             for k in 0..3 {
-                assert!((got[k] as f64 - want[k]).abs() < 3e-3, "pixel ({px}, {py}): {got:?} against {want:?}");
+                assert!(
+                    (got[k] as f64 - want[k]).abs() < 3e-3,
+                    "pixel ({px}, {py}): {got:?} against {want:?}"
+                );
             }
             if even { seen_red += 1 } else { seen_blue += 1 }
         }

@@ -210,7 +210,10 @@ impl Accel {
 
     /// The box around every primitive, or None for an empty scene.
     pub fn bounds(&self) -> Option<(Vec3A, Vec3A)> {
-        self.prims.iter().map(Primitive::bounds).reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+        self.prims
+            .iter()
+            .map(Primitive::bounds)
+            .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
     }
 
     pub fn primitive_count(&self) -> usize {

@@ -82,7 +82,9 @@ pub(crate) fn print_stdout(text: &str) -> Result<()> {
 pub fn parse() -> Cli {
     let mut args: Vec<std::ffi::OsString> = std::env::args_os().collect();
     let course = args.get(1).is_some_and(|a| a.to_string_lossy().starts_with("--"))
-        && args.iter().any(|a| a == "--in" || a.to_string_lossy().starts_with("--in="));
+        && args
+            .iter()
+            .any(|a| a == "--in" || a.to_string_lossy().starts_with("--in="));
     if course {
         args.insert(1, "render".into());
     }

@@ -205,7 +205,9 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         );
     };
     let e = &args.exr;
-    if kind != OutputKind::Exr && (!e.aov.is_empty() || e.cryptomatte || e.spectral || e.crop.is_some() || e.checkpoint.is_some()) {
+    if kind != OutputKind::Exr
+        && (!e.aov.is_empty() || e.cryptomatte || e.spectral || e.crop.is_some() || e.checkpoint.is_some())
+    {
         bail!(
             "--aov, --cryptomatte, --spectral, --crop and --checkpoint write EXR layers; {} is an 8-bit image: \
              give an .exr output",

@@ -48,10 +48,7 @@ impl Shape for Block {
         n[axis] = side;
         let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
         let (a, b) = (a.min(b), a.max(b));
-        let uv = Vec2::new(
-            ((q[a] / h[a] + 1.0) * 0.5) as f32,
-            ((q[b] / h[b] + 1.0) * 0.5) as f32,
-        );
+        let uv = Vec2::new(((q[a] / h[a] + 1.0) * 0.5) as f32, ((q[b] / h[b] + 1.0) * 0.5) as f32);
         (q, n, uv)
     }
 

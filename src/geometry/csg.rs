@@ -89,8 +89,7 @@ impl CsgChild {
 impl Csg {
     /// None without children; a difference needs two at least.
     pub fn new(op: CsgOp, children: Vec<CsgChild>) -> Option<Csg> {
-        if children.is_empty() || children.len() > MAX_CSG_CHILDREN || (op == CsgOp::Difference && children.len() < 2)
-        {
+        if children.is_empty() || children.len() > MAX_CSG_CHILDREN || (op == CsgOp::Difference && children.len() < 2) {
             return None;
         }
         let boxes: Vec<_> = children.iter().map(CsgChild::bounds).collect();

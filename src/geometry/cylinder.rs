@@ -115,7 +115,11 @@ impl Shape for Frustum {
             let u = (p.z.atan2(p.x) / TAU).rem_euclid(1.0);
             return (q, n, Vec2::new(u as f32, ((y + h) / (2.0 * h)) as f32));
         }
-        let (y, r, ny) = if top < bottom { (h, self.r1, 1.0) } else { (-h, self.r0, -1.0) };
+        let (y, r, ny) = if top < bottom {
+            (h, self.r1, 1.0)
+        } else {
+            (-h, self.r0, -1.0)
+        };
         let s = if rho > r { r / rho } else { 1.0 };
         let q = DVec3::new(p.x * s, y, p.z * s);
         let r = r.max(f64::MIN_POSITIVE);

@@ -423,14 +423,7 @@ impl Geometry {
 
     /// Add one triangle; degenerate or non-finite ones are refused.
     pub fn add_triangle(&mut self, p: [Vec3A; 3], material: u32, normals: Option<[Vec3A; 3]>) -> Result<(), String> {
-        self.add_triangle_with(
-            p,
-            material,
-            Corners {
-                normals,
-                uvs: None,
-            },
-        )
+        self.add_triangle_with(p, material, Corners { normals, uvs: None })
     }
 
     /// Add one triangle with vertex normals and uvs (either may be absent).

@@ -97,7 +97,11 @@ impl Solid {
             }
             ControlFlow::Continue(())
         });
-        if stopped { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+        if stopped {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
     }
 
     /// [`Solid::crossings`], but stopping at the first crossing, or None.
@@ -192,10 +196,7 @@ pub(super) fn quadratic(a: f64, b: f64, c: f64) -> Option<(f64, f64)> {
 
 /// Report a convex solid's interval `(t0, t1)` as its two crossings.
 #[inline]
-pub(super) fn interval(
-    (t0, t1): (f64, f64),
-    visit: &mut dyn FnMut(f64, bool) -> ControlFlow<()>,
-) -> ControlFlow<()> {
+pub(super) fn interval((t0, t1): (f64, f64), visit: &mut dyn FnMut(f64, bool) -> ControlFlow<()>) -> ControlFlow<()> {
     if t0.partial_cmp(&t1).is_none_or(|o| o.is_gt()) || !t0.is_finite() || !t1.is_finite() {
         return ControlFlow::Continue(());
     }

@@ -18,8 +18,8 @@ use crate::media::Media;
 use crate::optics::reflect;
 use crate::options::Dispersion;
 use crate::options::ShadingMode;
-use crate::scene::{Incident, Material, Scene};
 use crate::sampler::SampleRng;
+use crate::scene::{Incident, Material, Scene};
 use crate::settings::RenderSettings;
 use crate::spectrum::{
     Emitters, SampledSpectrum, Spectrum, Tabulated, TabulatedIor, WavelengthSampler, WavelengthSampling, Wavelengths,
@@ -280,7 +280,9 @@ impl<'a> Integrator<'a> {
                 textured: m.textures.iter().any(Option::is_some),
             })
             .collect();
-        let basis = crate::spectrum::rgb_basis().clone().map(|b| Tabulated::new(&b, &sampler));
+        let basis = crate::spectrum::rgb_basis()
+            .clone()
+            .map(|b| Tabulated::new(&b, &sampler));
         let lights = scene
             .lights
             .iter()
@@ -410,14 +412,7 @@ impl<'a> Integrator<'a> {
     /// in a loop (not a recursion, so a thousand nested shells take no stack), and
     /// they do not count against the depth.
     #[allow(clippy::too_many_arguments)]
-    fn trace(
-        &self,
-        ray: &Ray,
-        depth: u32,
-        beta: &SampledSpectrum,
-        media: Media,
-        cx: &mut Cx,
-    ) -> SampledSpectrum {
+    fn trace(&self, ray: &Ray, depth: u32, beta: &SampledSpectrum, media: Media, cx: &mut Cx) -> SampledSpectrum {
         let wl = cx.wl;
         if (self.stop)() {
             return SampledSpectrum::ZERO;
@@ -452,9 +447,7 @@ impl<'a> Integrator<'a> {
                 side => {
                     return match att {
                         None => self.shade::<SampledSpectrum>(&ray, &hit, side, depth, beta, media, cx),
-                        Some(a) => {
-                            a * self.shade::<SampledSpectrum>(&ray, &hit, side, depth, &(*beta * a), media, cx)
-                        }
+                        Some(a) => a * self.shade::<SampledSpectrum>(&ray, &hit, side, depth, &(*beta * a), media, cx),
                     };
                 }
             }
@@ -664,13 +657,7 @@ impl<'a> Integrator<'a> {
 
     /// S_L: the product of K_T over every surface between the point and the light,
     /// times the Beer–Lambert transmittance of each absorbing medium along the way.
-    fn shadow(
-        &self,
-        at: &Local,
-        inc: &Incident,
-        beta: &SampledSpectrum,
-        cx: &mut Cx,
-    ) -> SampledSpectrum {
+    fn shadow(&self, at: &Local, inc: &Incident, beta: &SampledSpectrum, cx: &mut Cx) -> SampledSpectrum {
         let wl = cx.wl;
         cx.counts.shadow += 1;
         let origin = spawn_origin(at.hit.p, at.hit.p_error, at.ng, inc.wi);

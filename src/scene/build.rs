@@ -272,7 +272,11 @@ fn texture(ctx: &Ctx, def: &TextureDef) -> Result<std::sync::Arc<crate::texture:
 }
 
 /// A material's textures, for K_A, K_D, K_S and K_T, each error at its key.
-fn textures(ctx: &Ctx, name: &str, def: &MaterialDef) -> Result<[Option<std::sync::Arc<crate::texture::Texture>>; 4], SceneError> {
+fn textures(
+    ctx: &Ctx,
+    name: &str,
+    def: &MaterialDef,
+) -> Result<[Option<std::sync::Arc<crate::texture::Texture>>; 4], SceneError> {
     let mut out: [Option<std::sync::Arc<crate::texture::Texture>>; 4] = Default::default();
     let keys = [
         ("ambient_texture", &def.ambient_texture),
@@ -283,7 +287,8 @@ fn textures(ctx: &Ctx, name: &str, def: &MaterialDef) -> Result<[Option<std::syn
     for (slot, (key, t)) in keys.into_iter().enumerate() {
         if let Some(t) = t {
             out[slot] = Some(
-                texture(ctx, t.get_ref()).map_err(|m| ctx.invalid(t.span(), format!("material `{name}`: {key}: {m}")))?,
+                texture(ctx, t.get_ref())
+                    .map_err(|m| ctx.invalid(t.span(), format!("material `{name}`: {key}: {m}")))?,
             );
         }
     }
@@ -291,8 +296,13 @@ fn textures(ctx: &Ctx, name: &str, def: &MaterialDef) -> Result<[Option<std::syn
 }
 
 fn material(ctx: &Ctx, def: &MaterialDef) -> Result<Material, String> {
-    let textured = [&def.ambient_texture, &def.diffuse_texture, &def.specular_texture, &def.transmission_texture]
-        .map(Option::is_some);
+    let textured = [
+        &def.ambient_texture,
+        &def.diffuse_texture,
+        &def.specular_texture,
+        &def.transmission_texture,
+    ]
+    .map(Option::is_some);
     // A texture with no reflectance to multiply multiplies 1.
     let refl = |d: &Option<SpectrumDef>, what: &str, slot: usize| match d {
         Some(d) => spectrum(ctx, d, SpectrumKind::Reflectance).map_err(|m| format!("{what}: {m}")),
@@ -365,7 +375,10 @@ fn light(ctx: &Ctx, def: &LightDef) -> Result<Light, String> {
             radius: def.radius.ok_or("a sphere light needs `radius`")?.0 as f32,
         },
         LightKind::Rectangle => {
-            let [u, v] = def.edges.as_ref().ok_or("a rectangle light needs `edges`, its two edge vectors")?;
+            let [u, v] = def
+                .edges
+                .as_ref()
+                .ok_or("a rectangle light needs `edges`, its two edge vectors")?;
             let (u, v) = (vec3(u), vec3(v));
             let normal = crate::geometry::unit(u.cross(v))
                 .ok_or("a rectangle light's two edges must be non-zero and not parallel")?;
@@ -493,7 +506,11 @@ impl Shapes<'_> {
                 name.span(),
                 format!(
                     "unknown prototype `{key}`; the file defines: {}",
-                    if known.is_empty() { "none".to_string() } else { known.join(", ") }
+                    if known.is_empty() {
+                        "none".to_string()
+                    } else {
+                        known.join(", ")
+                    }
                 ),
             )
         })?;
@@ -503,7 +520,9 @@ impl Shapes<'_> {
         if self.building.borrow().len() >= MAX_PROTOTYPE_NESTING {
             return Err(ctx.invalid(
                 name.span(),
-                format!("prototypes nest deeper than {MAX_PROTOTYPE_NESTING} (an instance of a prototype of an instance …)"),
+                format!(
+                    "prototypes nest deeper than {MAX_PROTOTYPE_NESTING} (an instance of a prototype of an instance …)"
+                ),
             ));
         }
         self.building.borrow_mut().push(key.clone());
@@ -581,7 +600,11 @@ fn shape(ctx: &Ctx, def: &toml::Spanned<ShapeDef>, shapes: &Shapes, out: &mut Ge
         }
         ShapeKind::Cylinder | ShapeKind::Cone => {
             let (r, h) = (get(s.radius, "radius")?, get(s.height, "height")?);
-            let f = if s.kind == ShapeKind::Cone { Frustum::cone(r, h) } else { Frustum::cylinder(r, h) };
+            let f = if s.kind == ShapeKind::Cone {
+                Frustum::cone(r, h)
+            } else {
+                Frustum::cylinder(r, h)
+            };
             out.prims.push(solid(SolidShape::Frustum(f))?);
         }
         ShapeKind::Torus => {
@@ -607,11 +630,15 @@ fn shape(ctx: &Ctx, def: &toml::Spanned<ShapeDef>, shapes: &Shapes, out: &mut Ge
             count("normals", s.normals.as_ref().map(Vec::len))?;
             count("uvs", s.uvs.as_ref().map(Vec::len))?;
             let p: Vec<Vec3A> = v.iter().map(|p| tf.point(vec3(p))).collect();
-            let n: Option<Vec<Vec3A>> = s.normals.as_ref().map(|n| n.iter().map(|n| tf.normal(vec3(n))).collect());
-            let uv: Option<Vec<glam::Vec2>> = s
-                .uvs
+            let n: Option<Vec<Vec3A>> = s
+                .normals
                 .as_ref()
-                .map(|u| u.iter().map(|u| glam::Vec2::new(u[0].0 as f32, u[1].0 as f32)).collect());
+                .map(|n| n.iter().map(|n| tf.normal(vec3(n))).collect());
+            let uv: Option<Vec<glam::Vec2>> = s.uvs.as_ref().map(|u| {
+                u.iter()
+                    .map(|u| glam::Vec2::new(u[0].0 as f32, u[1].0 as f32))
+                    .collect()
+            });
             let mut added = 0;
             for (k, tri) in indices.get_ref().iter().enumerate() {
                 if let Some(bad) = tri.iter().find(|&&i| i as usize >= v.len()) {

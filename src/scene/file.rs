@@ -148,7 +148,10 @@ pub struct MaterialDef {
 
 /// An image file, or `{ checker = [nu, nv], even = [r, g, b], odd = [r, g, b] }`.
 #[derive(Debug, Deserialize)]
-#[serde(untagged, expecting = "a texture: an image file name, or { checker = [nu, nv], even = [r, g, b], odd = [r, g, b] }")]
+#[serde(
+    untagged,
+    expecting = "a texture: an image file name, or { checker = [nu, nv], even = [r, g, b], odd = [r, g, b] }"
+)]
 pub enum TextureDef {
     File(String),
     Checker(CheckerDef),

@@ -215,10 +215,11 @@ impl Scene {
     /// Every spectrum the scene emits: light intensities and ambients, emissive
     /// materials, the background. The wavelength density is built from these.
     pub fn emitters(&self) -> impl Iterator<Item = &Spectrum> {
-        let lights = self
-            .lights
-            .iter()
-            .flat_map(|l| [Some(&l.intensity), Some(&l.ambient), l.specular.as_ref()].into_iter().flatten());
+        let lights = self.lights.iter().flat_map(|l| {
+            [Some(&l.intensity), Some(&l.ambient), l.specular.as_ref()]
+                .into_iter()
+                .flatten()
+        });
         let materials = self.materials.iter().map(|m| &m.emission);
         lights.chain(materials).chain(std::iter::once(&self.background))
     }

@@ -19,15 +19,22 @@ fn mesh(at: DVec3, g: &mut Geometry) {
     };
     for j in 0..50 {
         for i in 0..100 {
-            g.add_triangle([p(i, j), p(i + 1, j + 1), p(i + 1, j)], 0, None).unwrap();
-            g.add_triangle([p(i, j), p(i, j + 1), p(i + 1, j + 1)], 0, None).unwrap();
+            g.add_triangle([p(i, j), p(i + 1, j + 1), p(i + 1, j)], 0, None)
+                .unwrap();
+            g.add_triangle([p(i, j), p(i, j + 1), p(i + 1, j + 1)], 0, None)
+                .unwrap();
         }
     }
 }
 
 fn resident_bytes() -> u64 {
     let statm = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
-    statm.split_whitespace().nth(1).and_then(|p| p.parse::<u64>().ok()).unwrap_or(0) * 4096
+    statm
+        .split_whitespace()
+        .nth(1)
+        .and_then(|p| p.parse::<u64>().ok())
+        .unwrap_or(0)
+        * 4096
 }
 
 fn place(k: usize) -> DVec3 {
@@ -62,7 +69,9 @@ fn one(n: usize, instanced: bool) {
         let mut top = Geometry::default();
         for k in 0..n {
             let space = ObjectSpace::new(DAffine3::from_translation(place(k))).unwrap();
-            top.prims.push(Primitive::Instance(Box::new(Instance::new(bottom.clone(), space).unwrap())));
+            top.prims.push(Primitive::Instance(Box::new(
+                Instance::new(bottom.clone(), space).unwrap(),
+            )));
         }
         Accel::build(top)
     } else {
@@ -76,7 +85,10 @@ fn one(n: usize, instanced: bool) {
     let mem = resident_bytes().saturating_sub(before) as f64 / 1e6;
     let (t, hits) = trace(&a, n);
     let kind = if instanced { "instanced" } else { "flattened" };
-    println!("| {n} | {} | {kind} | {build:.3} | {mem:.1} | {t:.3} | {hits} |", n * 10_000);
+    println!(
+        "| {n} | {} | {kind} | {build:.3} | {mem:.1} | {t:.3} | {hits} |",
+        n * 10_000
+    );
 }
 
 fn main() {
@@ -91,9 +103,16 @@ fn main() {
     println!("|---:|---:|---|---:|---:|---:|---:|");
     let me = std::env::current_exe().unwrap();
     for n in [1usize, 10, 100, 1000, 10_000] {
-        let kinds: &[&str] = if n <= 100 { &["instanced", "flattened"] } else { &["instanced"] };
+        let kinds: &[&str] = if n <= 100 {
+            &["instanced", "flattened"]
+        } else {
+            &["instanced"]
+        };
         for kind in kinds {
-            let o = std::process::Command::new(&me).args(["--one", &n.to_string(), kind]).output().unwrap();
+            let o = std::process::Command::new(&me)
+                .args(["--one", &n.to_string(), kind])
+                .output()
+                .unwrap();
             print!("{}", String::from_utf8_lossy(&o.stdout));
         }
     }

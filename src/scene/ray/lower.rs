@@ -98,7 +98,10 @@ pub fn parse(text: &str, path: &Path, options: &LoadOptions) -> Result<Scene, Sc
                 return Err(invalid(
                     path,
                     c.at,
-                    format!("the camera's field of view is {} radians; it must be between 0 and π", c.fov),
+                    format!(
+                        "the camera's field of view is {} radians; it must be between 0 and π",
+                        c.fov
+                    ),
                 ));
             }
             Camera::new(p, p + c.forward.as_vec3a(), c.up.as_vec3a(), fov, width, height).ok_or_else(|| {
@@ -184,7 +187,9 @@ impl Loader {
         }
         // Materials, appended to the scene's
         let material_offset = self.materials.len() as u32;
-        let stem = path.file_name().map_or("ray".into(), |n| n.to_string_lossy().into_owned());
+        let stem = path
+            .file_name()
+            .map_or("ray".into(), |n| n.to_string_lossy().into_owned());
         for (i, m) in file.materials.iter().enumerate() {
             let texture = match m.texture {
                 None => None,
@@ -196,7 +201,11 @@ impl Loader {
                             "texture index {} is not one of this file's {} #texture lines{}",
                             t.value,
                             textures.len(),
-                            if textures.is_empty() { String::new() } else { format!(" (0 to {})", textures.len() - 1) }
+                            if textures.is_empty() {
+                                String::new()
+                            } else {
+                                format!(" (0 to {})", textures.len() - 1)
+                            }
                         ),
                     )
                 })?,
@@ -253,8 +262,16 @@ impl Loader {
         if let Some(b) = self.built.get(&key) {
             return Ok(b.clone());
         }
-        if self.stack.iter().any(|p| std::fs::canonicalize(p).unwrap_or_else(|_| p.clone()) == key) {
-            return Err(invalid(from, at, format!("#ray_file {} includes itself", path.display())));
+        if self
+            .stack
+            .iter()
+            .any(|p| std::fs::canonicalize(p).unwrap_or_else(|_| p.clone()) == key)
+        {
+            return Err(invalid(
+                from,
+                at,
+                format!("#ray_file {} includes itself", path.display()),
+            ));
         }
         if self.allow_missing && !path.exists() {
             self.warnings.push(format!(
@@ -282,7 +299,8 @@ impl Loader {
         self.lower_file(&file, path, &mut geometry, None)?;
         self.stack.pop();
         if geometry.prims.is_empty() {
-            self.warnings.push(format!("{}: the sub-file has no shapes", path.display()));
+            self.warnings
+                .push(format!("{}: the sub-file has no shapes", path.display()));
             self.built.insert(key, None);
             return Ok(None);
         }
@@ -303,7 +321,11 @@ impl Loader {
                 format!(
                     "material index {} is not one of this file's {n} #material lines{}",
                     m.value,
-                    if n == 0 { String::new() } else { format!(" (0 to {})", n - 1) }
+                    if n == 0 {
+                        String::new()
+                    } else {
+                        format!(" (0 to {})", n - 1)
+                    }
                 ),
             ));
         }
@@ -328,24 +350,33 @@ impl Loader {
             Node::Affine(a, inner) => {
                 let combined = m * *a;
                 if combined.matrix3.determinant() == 0.0 || !combined.is_finite() {
-                    return Err(invalid(local.path, at, "this transform (with those around it) is singular"));
+                    return Err(invalid(
+                        local.path,
+                        at,
+                        "this transform (with those around it) is singular",
+                    ));
                 }
                 self.node(local, inner, combined, out)?;
             }
             Node::Instance(k) => {
-                let sub = local.subs.get(k.value.max(0) as usize).filter(|_| k.value >= 0).ok_or_else(|| {
-                    invalid(
-                        local.path,
-                        k.at,
-                        format!(
-                            "#ray_file_instance {} names none of this file's {} #ray_file lines",
-                            k.value,
-                            local.subs.len()
-                        ),
-                    )
-                })?;
+                let sub = local
+                    .subs
+                    .get(k.value.max(0) as usize)
+                    .filter(|_| k.value >= 0)
+                    .ok_or_else(|| {
+                        invalid(
+                            local.path,
+                            k.at,
+                            format!(
+                                "#ray_file_instance {} names none of this file's {} #ray_file lines",
+                                k.value,
+                                local.subs.len()
+                            ),
+                        )
+                    })?;
                 if let Some(accel) = sub {
-                    let space = ObjectSpace::new(m).ok_or_else(|| invalid(local.path, k.at, "the transform is singular"))?;
+                    let space =
+                        ObjectSpace::new(m).ok_or_else(|| invalid(local.path, k.at, "the transform is singular"))?;
                     if let Some(i) = Instance::new(accel.clone(), space) {
                         out.prims.push(Primitive::Instance(Box::new(i)));
                     }
@@ -367,7 +398,11 @@ impl Loader {
         let at = node_at(node).unwrap_or(Location { line: 1, column: 1 });
         let solid = |this: &Self, mi: Index, c: DVec3, shape: SolidShape| -> Result<CsgChild, SceneError> {
             let material = this.material_index(local, mi)?;
-            Ok(CsgChild::Solid(Box::new(Solid::new(shape, Self::space(local, m, c, mi.at)?, material))))
+            Ok(CsgChild::Solid(Box::new(Solid::new(
+                shape,
+                Self::space(local, m, c, mi.at)?,
+                material,
+            ))))
         };
         match node {
             Node::Sphere { m: mi, c, r } => {

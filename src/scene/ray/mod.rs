@@ -7,8 +7,8 @@
 //! places (docs/scene-format.md, ".ray").
 
 mod lower;
-mod parts;
 mod parse;
+mod parts;
 mod read;
 
 pub(crate) use lower::parse;

@@ -46,10 +46,22 @@ pub struct RayCamera {
 
 #[derive(Clone, Debug)]
 pub enum LightKind {
-    Directional { direction: DVec3 },
-    Point { position: DVec3 },
-    Spot { position: DVec3, direction: DVec3, cutoff: f64, dropoff: f64 },
-    Sphere { position: DVec3, radius: f64 },
+    Directional {
+        direction: DVec3,
+    },
+    Point {
+        position: DVec3,
+    },
+    Spot {
+        position: DVec3,
+        direction: DVec3,
+        cutoff: f64,
+        dropoff: f64,
+    },
+    Sphere {
+        position: DVec3,
+        radius: f64,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -95,14 +107,40 @@ pub enum Boolean {
 /// A node of the shape tree.
 #[derive(Clone, Debug)]
 pub enum Node {
-    Sphere { m: Index, c: DVec3, r: f64 },
-    Box { m: Index, c: DVec3, size: DVec3 },
-    Cylinder { m: Index, c: DVec3, r: f64, h: f64 },
-    Cone { m: Index, c: DVec3, r: f64, h: f64 },
-    Torus { m: Index, c: DVec3, inner: f64, outer: f64 },
+    Sphere {
+        m: Index,
+        c: DVec3,
+        r: f64,
+    },
+    Box {
+        m: Index,
+        c: DVec3,
+        size: DVec3,
+    },
+    Cylinder {
+        m: Index,
+        c: DVec3,
+        r: f64,
+        h: f64,
+    },
+    Cone {
+        m: Index,
+        c: DVec3,
+        r: f64,
+        h: f64,
+    },
+    Torus {
+        m: Index,
+        c: DVec3,
+        inner: f64,
+        outer: f64,
+    },
     /// Triangles, each with its vertex indices and (V2) its own material; `m` is
     /// the mesh's material (V3, V4).
-    Triangles { m: Option<Index>, tris: Vec<([Index; 3], Option<Index>)> },
+    Triangles {
+        m: Option<Index>,
+        tris: Vec<([Index; 3], Option<Index>)>,
+    },
     Group(Vec<Node>),
     Affine(DAffine3, Box<Node>),
     Instance(Index),

@@ -23,8 +23,9 @@ pub(super) fn framing_camera(bounds: Option<(Vec3A, Vec3A)>, width: u32, height:
     let fov = 30.0f32;
     let distance = radius / (fov.to_radians() * 0.5).sin() * 1.1;
     let position = centre + Vec3A::new(0.0, 0.3, 1.0).normalize() * distance;
-    Camera::new(position, centre, Vec3A::Y, fov, width, height)
-        .unwrap_or_else(|| Camera::new(Vec3A::Z * 5.0, Vec3A::ZERO, Vec3A::Y, fov, width, height).expect("a fixed camera"))
+    Camera::new(position, centre, Vec3A::Y, fov, width, height).unwrap_or_else(|| {
+        Camera::new(Vec3A::Z * 5.0, Vec3A::ZERO, Vec3A::Y, fov, width, height).expect("a fixed camera")
+    })
 }
 
 /// A white directional light shining along the camera's view.
@@ -50,7 +51,10 @@ pub(super) fn light(l: &RayLight) -> Result<Light, String> {
         None => Falloff::NONE,
         Some([ca, la, qa]) => {
             if ca + la + qa <= 0.0 {
-                return Err("the light's attenuation (ca, la, qa) is all zero: 1 / (ca + la d + qa d²) needs one above 0".into());
+                return Err(
+                    "the light's attenuation (ca, la, qa) is all zero: 1 / (ca + la d + qa d²) needs one above 0"
+                        .into(),
+                );
             }
             Falloff::Classic {
                 constant: ca as f32,

@@ -95,8 +95,8 @@ impl<'d, 'a> Reader<'d, 'a> {
     fn top(&mut self) -> Result<(), SceneError> {
         let d = &self.ds[self.next];
         match d.name {
-            "#camera" | "#light_dir" | "#light_point" | "#light_spot" | "#light_sphere" | "#shader"
-            | "#background" | "#ambient" => {
+            "#camera" | "#light_dir" | "#light_point" | "#light_spot" | "#light_sphere" | "#shader" | "#background"
+            | "#ambient" => {
                 self.order(d, Part::Global);
                 self.next += 1;
                 self.global(d)
@@ -271,12 +271,17 @@ impl<'d, 'a> Reader<'d, 'a> {
         let mut texture = None;
         let mut text = String::new();
         while a.len() > 0 {
-            let Ok(w) = a.word("a texture index or `!!`") else { break };
+            let Ok(w) = a.word("a texture index or `!!`") else {
+                break;
+            };
             if w.text.starts_with('!') {
                 if w.text.len() < 2 || !w.text.ends_with('!') {
                     return Err(self.error(
                         w.at,
-                        format!("expected the material's `!text!` (no spaces inside), found `{}`", w.text),
+                        format!(
+                            "expected the material's `!text!` (no spaces inside), found `{}`",
+                            w.text
+                        ),
                     ));
                 }
                 text = w.text[1..w.text.len() - 1].to_owned();
@@ -292,7 +297,10 @@ impl<'d, 'a> Reader<'d, 'a> {
                 _ => {
                     return Err(self.error(
                         w.at,
-                        format!("expected the texture index (a whole number, -1 for none) or `!!`, found `{}`", w.text),
+                        format!(
+                            "expected the texture index (a whole number, -1 for none) or `!!`, found `{}`",
+                            w.text
+                        ),
                     ));
                 }
             }
@@ -314,7 +322,10 @@ impl<'d, 'a> Reader<'d, 'a> {
     /// The directive after the current one, which must exist.
     fn expect_shape(&mut self, after: &Directive) -> Result<Placed, SceneError> {
         if self.next >= self.ds.len() {
-            return Err(self.error(self.end, format!("the file ends where the shape after {} was expected", after.name)));
+            return Err(self.error(
+                self.end,
+                format!("the file ends where the shape after {} was expected", after.name),
+            ));
         }
         self.shape()?
             .ok_or_else(|| self.error(after.at, format!("{} must be followed by a shape", after.name)))
@@ -380,7 +391,12 @@ impl<'d, 'a> Reader<'d, 'a> {
             "#shape_box" => Node::Box {
                 m: a.index("the material index")?,
                 c: a.vec3("the centre")?,
-                size: [a.positive("the x length")?, a.positive("the y length")?, a.positive("the z length")?].into(),
+                size: [
+                    a.positive("the x length")?,
+                    a.positive("the y length")?,
+                    a.positive("the z length")?,
+                ]
+                .into(),
             },
             "#shape_cylinder" | "#shape_cone" => {
                 let m = a.index("the material index")?;
@@ -402,7 +418,11 @@ impl<'d, 'a> Reader<'d, 'a> {
             "#shape_triangle" => {
                 // V2: `m i j k`; inside a mesh: `i j k`.
                 let m = (a.len() == 4).then(|| a.index("the material index")).transpose()?;
-                let v = [a.index("vertex index 1")?, a.index("vertex index 2")?, a.index("vertex index 3")?];
+                let v = [
+                    a.index("vertex index 1")?,
+                    a.index("vertex index 2")?,
+                    a.index("vertex index 3")?,
+                ];
                 Node::Triangles {
                     m: None,
                     tris: vec![(v, m)],
@@ -470,7 +490,11 @@ impl<'d, 'a> Reader<'d, 'a> {
                     Node::Group(g) => g,
                     other => vec![other],
                 };
-                let op = if d.name == "#shape_union" { Boolean::Union } else { Boolean::Intersection };
+                let op = if d.name == "#shape_union" {
+                    Boolean::Union
+                } else {
+                    Boolean::Intersection
+                };
                 Node::Boolean(op, parts)
             }
             "#shape_difference" => {
