@@ -52,19 +52,18 @@ fn eval(c: &[f64], x: f64) -> f64 {
     c.iter().rev().fold(0.0, |acc, &k| acc * x + k)
 }
 
-/// The roots of the polynomial `c` (degree 1 to 4, leading coefficient non-zero) in
-/// [a, b] where it changes sign, in increasing order: each bracket between
-/// consecutive critical points is bisected on `sign`'s function.
+/// The critical points of the polynomial `c` (degree 1 to 4) in [a, b], in
+/// increasing order: the roots of its derivative there (none for a line).
 fn critical_brackets(c: &[f64], a: f64, b: f64) -> Roots {
-    let mut points = Roots::default();
-    if c.len() > 2 {
-        // Critical points: the roots of the derivative in (a, b).
-        let deriv: Vec<f64> = (1..c.len()).map(|i| c[i] * i as f64).collect();
-        for &x in sign_changes(&deriv, a, b).as_slice() {
-            points.push(x);
-        }
+    if c.len() <= 2 {
+        return Roots::default();
     }
-    points
+    // The derivative's coefficients, on the stack (this runs for every torus test).
+    let mut deriv = [0.0; 4];
+    for i in 1..c.len() {
+        deriv[i - 1] = c[i] * i as f64;
+    }
+    sign_changes(&deriv[..c.len() - 1], a, b)
 }
 
 /// The roots of the polynomial `c` in [a, b], by recursion on its derivatives.

@@ -499,8 +499,7 @@ impl Loader {
                 )
             })?;
             let material = self.material_index(local, mi)?;
-            let mut v = [vertices.first().copied(); 3];
-            for (k, i) in idx.iter().enumerate() {
+            for i in idx {
                 if i.value < 0 || i.value as usize >= vertices.len() {
                     return Err(invalid(
                         local.path,
@@ -512,9 +511,8 @@ impl Loader {
                         ),
                     ));
                 }
-                v[k] = Some(vertices[i.value as usize]);
             }
-            let v = v.map(|v| v.expect("checked above"));
+            let v = idx.map(|i| vertices[i.value as usize]);
             let p = v.map(|v| m.transform_point3(v.position).as_vec3a());
             let n = v.map(|v| (normal_m * v.normal).try_normalize().map(|n| n.as_vec3a()));
             let normals = (n.iter().all(Option::is_some)).then(|| n.map(|n| n.unwrap_or(Vec3A::Y)));
