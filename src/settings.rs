@@ -44,6 +44,21 @@ pub struct RenderSettings {
     pub filter: Filter,
     /// Points sampled on each area light per shading point.
     pub light_samples: u32,
+    /// Which hits spawn reflection rays.
+    pub spawning: Spawning,
+}
+
+/// Which hits spawn a reflection ray (a refraction ray is spawned at every hit on a
+/// transmitting surface in both, total internal reflection aside).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Spawning {
+    /// The classic Whitted rule: no reflection ray from inside a shape (classic
+    /// shading; physical shading reflects on both sides, as Fresnel says).
+    #[default]
+    Whitted,
+    /// The SPD procedure (`--spd`): a reflection ray at every hit on a surface with
+    /// K_S > 0, inside an object as well as outside.
+    Spd,
 }
 
 /// Where in each pixel the camera rays go.
@@ -160,6 +175,7 @@ impl RenderSettings {
             dispersion_tolerance: tolerance,
             filter: if spd { Filter::Box } else { o.filter.unwrap_or_default() },
             light_samples: o.light_samples.unwrap_or(DEFAULT_LIGHT_SAMPLES),
+            spawning: if spd { Spawning::Spd } else { Spawning::Whitted },
         })
     }
 }

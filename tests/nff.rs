@@ -341,11 +341,16 @@ fn statistics_are_exact_inside_a_mirror_sphere() {
     assert!(c.node_visits >= c.total());
 }
 
-/// The same sphere made of glass (transmitters have two sides, so the ray is inside
-/// it): classic shading reflects only from outside, so each eye ray refracts out once
-/// and escapes. Per eye ray: 1 refraction, 1 shadow ray, 3 primitive tests.
+/// The same sphere made of glass, K_S = K_T = 1/2, with the camera at its centre:
+/// every ray meets the wall from inside, at normal incidence, so there is no total
+/// internal reflection. The SPD procedure spawns a reflection ray at every hit with
+/// K_S > 0, inside as well as outside, and a refraction ray at every hit with T > 0.
+/// Each reflection comes back through the centre to the wall; each refraction leaves
+/// the sphere and meets nothing. By hand, per eye ray: hits at depths 1 to 5, each of
+/// the first four spawning one reflection (which hits) and one refraction (which
+/// misses): 4 reflections, 4 refractions, 5 shadow rays, one primitive test per ray.
 #[test]
-fn statistics_are_exact_inside_a_glass_sphere() {
+fn spd_statistics_are_exact_inside_a_glass_sphere() {
     let scene = nff(
         "v\nfrom 0 0 0\nat 0 1 0\nup 0 0 1\nangle 60\nresolution 4 4\nl 0.1 0.2 0.3\nf 1 1 1 0.5 0.5 10 0.5 1.5\ns 0 0 0 -10\n",
     )
@@ -354,8 +359,117 @@ fn statistics_are_exact_inside_a_glass_sphere() {
     let eye = 5 * 5;
     let c = r.counts;
     assert_eq!((c.camera, c.camera_hits), (eye, eye));
+    assert_eq!((c.reflection, c.refraction, c.shadow), (4 * eye, 4 * eye, 5 * eye));
+    assert_eq!(c.prim_tests, c.total());
+    assert_eq!(c.prim_tests, 14 * eye);
+}
+
+/// Without `--spd`, classic shading keeps the Whitted rule: no reflection ray from
+/// inside a shape. Each camera ray refracts out once and escapes: per camera ray one
+/// refraction, one shadow ray, three primitive tests.
+#[test]
+fn classic_statistics_are_exact_inside_a_glass_sphere() {
+    let scene = nff(
+        "v\nfrom 0 0 0\nat 0 1 0\nup 0 0 1\nangle 60\nresolution 4 4\nl 0.1 0.2 0.3\nf 1 1 1 0.5 0.5 10 0.5 1.5\ns 0 0 0 -10\n",
+    )
+    .unwrap();
+    let o = RenderOptions {
+        cutoff: Some(0.0),
+        mode: Some(snell::options::ShadingMode::Classic),
+        ..Default::default()
+    };
+    let settings = RenderSettings::for_scene(&o, &scene).unwrap();
+    assert_eq!((settings.spp, settings.max_depth), (1, 5));
+    let r = render(&scene, &settings, &|| {});
+    let eye = 4 * 4;
+    let c = r.counts;
+    assert_eq!((c.camera, c.camera_hits), (eye, eye));
     assert_eq!((c.reflection, c.refraction, c.shadow), (0, eye, eye));
     assert_eq!(c.prim_tests, 3 * eye);
+}
+
+/// The camera inside a closed box of six thin glass walls (K_S = 0.3, T = 0.6), each
+/// wall one NFF polygon. A reflection stays in the box and meets another wall (the
+/// walls share their edges exactly, and the triangle test is watertight); a
+/// refraction leaves the convex box and meets nothing. The light is inside, so no
+/// shadow ray crosses a wall. Two boxes, neither with total internal reflection:
+///
+/// - walls of index 1.5 whose normals point into the box, so a ray from inside meets
+///   their front and enters the glass (η = 1/1.5 always refracts);
+/// - walls of index 1 whose normals point out of the box, so every hit is from
+///   inside a shape: the SPD procedure reflects there all the same (and the classic
+///   rule, checked too, would not).
+///
+/// Per eye ray, in both, whatever the angles: 5 hits, 4 reflections, 4 refractions,
+/// 5 shadow rays.
+#[test]
+fn spd_statistics_are_exact_inside_a_box_of_glass_walls() {
+    // The box [-2, 2] x [-3, 5] x [-1.5, 2.5], off-centre around the camera so that
+    // rays meet the walls at many angles.
+    let (x0, x1, y0, y1, z0, z1) = (-2.0, 2.0, -3.0, 5.0, -1.5, 2.5);
+    let p = |x: f64, y: f64, z: f64| format!("{x} {y} {z}\n");
+    // Each wall's corners, wound so that the normal (right hand) points inward.
+    let walls = [
+        [p(x0, y0, z0), p(x0, y1, z0), p(x0, y1, z1), p(x0, y0, z1)],
+        [p(x1, y0, z0), p(x1, y0, z1), p(x1, y1, z1), p(x1, y1, z0)],
+        [p(x0, y0, z0), p(x0, y0, z1), p(x1, y0, z1), p(x1, y0, z0)],
+        [p(x0, y1, z0), p(x1, y1, z0), p(x1, y1, z1), p(x0, y1, z1)],
+        [p(x0, y0, z0), p(x1, y0, z0), p(x1, y1, z0), p(x0, y1, z0)],
+        [p(x0, y0, z1), p(x0, y1, z1), p(x1, y1, z1), p(x1, y0, z1)],
+    ];
+    let centre = Vec3A::new(0.0, 1.0, 0.5);
+    let middles = [
+        Vec3A::new(x0 as f32, 1.0, 0.5),
+        Vec3A::new(x1 as f32, 1.0, 0.5),
+        Vec3A::new(0.0, y0 as f32, 0.5),
+        Vec3A::new(0.0, y1 as f32, 0.5),
+        Vec3A::new(0.0, 1.0, z0 as f32),
+        Vec3A::new(0.0, 1.0, z1 as f32),
+    ];
+    for (inward, ior) in [(true, 1.5), (false, 1.0)] {
+        let mut text = String::from(
+            "v\nfrom 0.3 -0.7 0.2\nat 0.9 4 0.8\nup 0 0 1\nangle 100\nresolution 16 16\nl 0.1 0.2 0.3\n",
+        );
+        text += &format!("f 0.8 0.9 1 0.4 0.3 20 0.6 {ior}\n");
+        for w in &walls {
+            text += "p 4\n";
+            let mut corners = w.to_vec();
+            if !inward {
+                corners.reverse();
+            }
+            text.extend(corners);
+        }
+        let scene = nff(&text).unwrap();
+        // The winding: from the box's centre, the ray to each wall's middle meets
+        // that wall's front when the normals point inward, its back otherwise.
+        for target in middles {
+            let d = (target - centre).normalize();
+            let hit = scene.accel.closest_hit(&Ray::new(centre, d), f32::INFINITY).unwrap();
+            assert_eq!(hit.ng.dot(d) < 0.0, inward, "the wall at {target}");
+        }
+        let r = render(&scene, &spd_settings(&scene, 16), &|| {});
+        let eye = 17 * 17;
+        let c = r.counts;
+        assert_eq!((c.camera, c.camera_hits), (eye, eye));
+        assert_eq!(
+            (c.reflection, c.refraction, c.shadow),
+            (4 * eye, 4 * eye, 5 * eye),
+            "reflections, refractions and shadow rays, inward = {inward}"
+        );
+        if !inward {
+            // The classic rule: no reflection from inside, so one refraction per
+            // camera ray and nothing more.
+            let o = RenderOptions {
+                cutoff: Some(0.0),
+                mode: Some(snell::options::ShadingMode::Classic),
+                ..Default::default()
+            };
+            let r = render(&scene, &RenderSettings::for_scene(&o, &scene).unwrap(), &|| {});
+            let c = r.counts;
+            let cam = 16 * 16;
+            assert_eq!((c.camera_hits, c.reflection, c.refraction, c.shadow), (cam, 0, cam, cam));
+        }
+    }
 }
 
 /// Where ../shared/scenes/spd is, if it is here.

@@ -71,6 +71,8 @@ pub struct Integrator<'a> {
     max_depth: u32,
     cutoff: f32,
     mode: ShadingMode,
+    /// Whether a hit from inside spawns a reflection ray.
+    reflect_inside: bool,
     dispersion: Dispersion,
     /// Adaptive splitting: the largest chord between two unit directions kept together.
     tolerance: f32,
@@ -297,6 +299,8 @@ impl<'a> Integrator<'a> {
             max_depth: settings.max_depth,
             cutoff: settings.cutoff,
             mode: settings.mode,
+            reflect_inside: settings.mode == ShadingMode::Physical
+                || settings.spawning == crate::settings::Spawning::Spd,
             dispersion: settings.dispersion,
             tolerance: settings.dispersion_tolerance,
             sampler,
@@ -572,7 +576,7 @@ impl<'a> Integrator<'a> {
         let (k_r, k_t) = self.weights(&at, interface.as_ref(), mt, wl);
 
         // Reflected ray, K_S I_R
-        let may_reflect = entering || self.mode == ShadingMode::Physical;
+        let may_reflect = entering || self.reflect_inside;
         if may_reflect && !k_r.is_zero() {
             let beta_r = *beta * k_r;
             if self.worth_tracing(&beta_r) {
