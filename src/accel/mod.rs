@@ -1,18 +1,20 @@
-//! The acceleration structure: an obvhs compressed wide BVH (CWBVH, Ylitie et al.
-//! 2017) over every primitive, spheres and triangles alike.
+//! The acceleration structure: a BVH of 8-wide nodes over every primitive, spheres
+//! and triangles alike, built by obvhs and traversed by snell's own kernel
+//! ([`wide`]).
 //!
-//! obvhs builds the tree and runs its `traverse!` loop, which snell drives itself so
-//! that it can count node visits and primitive tests. The node test is snell's own
-//! ([`node`]): it counts boxes from t = 0 and widens every slab by its rounding error,
-//! so no ray is rounded out of a box and no fixed epsilon hides a small scene. Each
-//! primitive's box is padded only by the rounding of its own bounds, a few ulps of its
-//! own coordinates, so a far object does not swell the boxes of near ones. snell's
-//! code intersects the primitives in the leaves (the watertight triangle test, the
-//! analytic sphere and cone).
+//! obvhs builds the tree (PLOC, reinsertion, and the SAH collapse into its
+//! compressed wide BVH); snell lays it out again with full-precision boxes and walks
+//! it with its own 8-wide node test, near to far for closest hits, and stopping early
+//! for shadow rays. The node test counts boxes from t = 0 and widens every slab by
+//! its rounding error, so no ray is rounded out of a box and no fixed epsilon hides a
+//! small scene. Each primitive's box is padded only by the rounding of its own
+//! bounds, a few ulps of its own coordinates, so a far object does not swell the
+//! boxes of near ones. snell's code intersects the primitives in the leaves (the
+//! watertight triangle test, the analytic sphere and cone).
 
 use crate::geometry::{Cross, Geometry, Hit, Primitive, Ray, SurfaceHit, TestRay, VertexAttributes, gamma};
 use crate::stats::RayCounts;
-use glam::{UVec2, Vec3A};
+use glam::Vec3A;
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::cwbvh::CwBvh;
@@ -22,10 +24,10 @@ use obvhs::{Boundable, BvhBuildParams};
 use std::ops::ControlFlow;
 
 mod instance;
-mod node;
+mod wide;
 
 pub use instance::Instance;
-use node::NodeRay;
+use wide::{NodeRay, WideBvh};
 
 /// Padding of each primitive's box, relative to its own coordinates: bounds such as a
 /// sphere's centre ± radius are rounded, and this covers that rounding many times.
@@ -62,21 +64,24 @@ type Item = (Primitive, u32);
 
 /// One BVH, over `prims[first..]` in its leaf order.
 struct Part {
-    bvh: CwBvh,
+    bvh: WideBvh,
     first: usize,
 }
 
 /// A primitive whose box reaches further than this many times the size of the box of
 /// the central 98% of primitive centres, from that box's centre, goes in a BVH of its
-/// own. obvhs stores child boxes on an 8-bit grid over their parent's box; one far
-/// object makes the root's box so large that every nearby subtree under it quantises
-/// to the same few cells, and each ray then visits them all (knot.toml with one sphere
-/// at 1e6: 66% more node visits). Two BVHs keep each grid fitted to what is in it.
+/// own. A far object stretches the box that obvhs's builder sorts Morton codes in,
+/// and (before snell laid out its own full-precision boxes) made every nearby
+/// subtree quantise to the same few cells of obvhs's 8-bit grid (knot.toml with one
+/// sphere at 1e6: 66% more node visits). Two BVHs keep each build fitted to what is
+/// in it.
 const OUTLIER_DISTANCE: f32 = 64.0;
 
-/// The entries of obvhs's CWBVH traversal stack (`TRAVERSAL_STACK_SIZE`, private
-/// there): a tree as deep as this overflows it, and obvhs then overwrites the top
-/// entry without a word, losing subtrees. [`Accel::build`] never makes one.
+/// The deepest tree kept whole: [`Accel::build`] splits a deeper one (a chain that
+/// PLOC makes of nested or coincident boxes) in two at the median, since each ray
+/// would visit much of the chain. The kernel's stack holds a tree of this depth in
+/// place and spills to the heap beyond it, so no depth loses nodes. (obvhs's own
+/// traversal, used before, overwrote the top of its 32-entry stack without a word.)
 pub const TRAVERSAL_STACK: u32 = 32;
 
 /// The depth of a CWBVH: inner nodes on the longest path below the root.
@@ -183,7 +188,7 @@ impl Accel {
         );
         ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
         let bvh = bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), true, false);
-        if depth(&bvh) >= TRAVERSAL_STACK && prims.len() > 1 {
+        if (depth(&bvh) >= TRAVERSAL_STACK || prims.len() > wide::MAX_PRIMITIVES) && prims.len() > 1 {
             // Too deep for obvhs's fixed traversal stack, which would silently drop
             // nodes: split the primitives in two at the median centre along the
             // widest axis and give each half its BVH.
@@ -194,18 +199,27 @@ impl Accel {
         }
         // Lay the primitives out in leaf order so a leaf index is a primitive index.
         let first = self.prims.len();
+        let mut leaf_boxes = Vec::with_capacity(prims.len());
         for &i in &bvh.primitive_indices {
             let (prim, object) = &prims[i as usize];
             self.prims.push(prim.clone());
             self.objects.push(*object);
+            let b = boxes[i as usize].0;
+            leaf_boxes.push((b.min, b.max));
         }
+        let placed = &self.prims[first..];
+        let triangle = |i: usize| match &placed[i] {
+            Primitive::Triangle(t) => Some(t.p),
+            _ => None,
+        };
+        let bvh = WideBvh::from_cwbvh(&bvh, &leaf_boxes, &triangle);
         self.parts.push(Part { bvh, first });
     }
 
     /// The depth of each BVH: one, or more for far outliers and for degenerate
     /// layouts too deep for one; each less than [`TRAVERSAL_STACK`].
     pub fn depths(&self) -> Vec<u32> {
-        self.parts.iter().map(|p| depth(&p.bvh)).collect()
+        self.parts.iter().map(|p| p.bvh.depth()).collect()
     }
 
     /// The box around every primitive, or None for an empty scene.
@@ -226,29 +240,15 @@ impl Accel {
     }
 
     /// [`Accel::closest_hit`], adding the node visits and primitive tests to `counts`.
+    #[inline]
     pub fn closest_hit_counted(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<SurfaceHit> {
-        let r = TestRay::new(ray);
-        let mut best: Option<(usize, Hit)> = None;
-        let mut inner = RayCounts::default();
-        let _ = self.walk(ray, tmax, counts, |id, tmax| {
-            if let Some(h) = self.prims[id].intersect(&r, *tmax, &mut inner) {
-                *tmax = h.t();
-                best = Some((id, h));
-            }
-            ControlFlow::Continue(())
-        });
-        counts.node_visits += inner.node_visits;
-        counts.prim_tests += inner.prim_tests;
-        let (id, h) = best?;
-        let mut hit = self.prims[id].surface(&r, &h, &self.attributes);
-        hit.object = self.objects[id];
-        Some(hit)
+        closest_hit(self, ray, tmax, counts)
     }
 
     /// Walk every surface crossing in `(0, tmax)` in no particular order, calling
     /// `visit` with the crossed primitive's material and the crossing, until it says
     /// stop. Returns true when the walk reached `tmax` without being stopped.
-    #[inline(never)]
+    #[inline]
     pub fn shadow(
         &self,
         ray: &Ray,
@@ -256,67 +256,61 @@ impl Accel {
         counts: &mut RayCounts,
         mut visit: impl FnMut(u32, Cross) -> Crossing,
     ) -> bool {
-        let r = TestRay::new(ray);
-        let mut inner = RayCounts::default();
         let mut each = |m: u32, c: Cross| match visit(m, c) {
             Crossing::Continue => ControlFlow::Continue(()),
             Crossing::Stop => ControlFlow::Break(()),
         };
-        let walked = self.walk(ray, tmax, counts, |id, tmax| {
-            self.prims[id].crossings(&r, *tmax, &self.attributes, &mut inner, &mut each)
-        });
-        counts.node_visits += inner.node_visits;
-        counts.prim_tests += inner.prim_tests;
-        walked.is_continue()
+        shadow(self, ray, tmax, counts, &mut each)
     }
 
-    /// The one BVH walk: every primitive whose box the ray enters before `tmax`, over
-    /// every part, handed to `visit` with the current `tmax`, which it may lower (a
-    /// closest hit) or end the walk (a blocked shadow ray). Counts node visits and
-    /// primitive tests.
+    /// The closest-hit walk: every primitive whose box the ray enters before `tmax`,
+    /// over every part, near to far, handed to `visit` with the current `tmax`, which
+    /// it lowers at each hit. Counts node visits and primitive tests.
     #[inline(always)]
-    fn walk(
+    fn walk_closest(
         &self,
-        ray: &Ray,
+        ray: &TestRay,
         mut tmax: f32,
         counts: &mut RayCounts,
-        mut visit: impl FnMut(usize, &mut f32) -> ControlFlow<()>,
+        mut visit: impl FnMut(usize, &mut f32),
+    ) {
+        let nray = NodeRay::new(ray.ray.o, ray.ray.d);
+        let (mut nodes, mut tests) = (0u64, 0u64);
+        for part in &self.parts {
+            part.bvh
+                .closest(&nray, &ray.woop, &mut tmax, (&mut nodes, &mut tests), |id, tmax| {
+                    visit(part.first + id, tmax)
+                });
+        }
+        counts.node_visits += nodes;
+        counts.prim_tests += tests;
+    }
+
+    /// The any-hit walk: every primitive whose box the ray enters before `tmax`, in
+    /// no order, until `visit` breaks. Counts node visits and primitive tests.
+    #[inline(always)]
+    fn walk_any(
+        &self,
+        ray: &TestRay,
+        tmax: f32,
+        counts: &mut RayCounts,
+        mut visit: impl FnMut(usize) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        let nray = NodeRay::new(ray.o, ray.d);
+        let nray = NodeRay::new(ray.ray.o, ray.ray.d);
         let (mut nodes, mut tests) = (0u64, 0u64);
         let mut flow = ControlFlow::Continue(());
-        'walk: for part in &self.parts {
-            let bvh = &part.bvh;
-            let mut state = bvh.new_traversal(octant_direction(ray));
-            let mut node;
-            obvhs::traverse!(
-                bvh,
-                node,
-                state,
-                {
-                    nodes += 1;
-                    node::intersect(node, &nray, tmax, state.oct_inv4)
-                },
-                {
-                    tests += 1;
-                    if visit(part.first + state.primitive_id as usize, &mut tmax).is_break() {
-                        flow = ControlFlow::Break(());
-                        break 'walk;
-                    }
-                }
-            );
+        for part in &self.parts {
+            flow = part
+                .bvh
+                .any(&nray, &ray.woop, tmax, (&mut nodes, &mut tests), |id| visit(part.first + id));
+            if flow.is_break() {
+                break;
+            }
         }
         counts.node_visits += nodes;
         counts.prim_tests += tests;
         flow
     }
-}
-
-/// The direction obvhs picks the traversal octant from, with −0.0 made +0.0 so that
-/// the octant agrees with [`NodeRay`], which treats −0.0 as positive too.
-#[inline]
-fn octant_direction(ray: &Ray) -> Vec3A {
-    ray.d + Vec3A::ZERO
 }
 
 /// The primitives in the core of the scene, and the outliers far outside it
@@ -352,4 +346,48 @@ fn split_outliers(prims: Vec<Item>) -> (Vec<Item>, Vec<Item>) {
         return (outliers, Vec::new());
     }
     (core, outliers)
+}
+
+// The two walks, compiled twice: for baseline x86-64 (SSE2) and for CPUs with AVX2
+// and FMA, picked at run time by CPU detection (multiversion). The node test's
+// 8-wide loops become one AVX instruction per step in the second. Neither uses fused
+// multiply-adds (Rust never contracts `a * b + c`), so both give the same bits; the
+// `portable` feature builds only the baseline, to check that
+// (tests/bench/isa_paths.sh).
+
+#[cfg_attr(not(feature = "portable"), multiversion::multiversion(targets("x86_64+avx2+fma")))]
+fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<SurfaceHit> {
+    let r = TestRay::new(ray);
+    let mut best: Option<(usize, Hit)> = None;
+    let mut inner = RayCounts::default();
+    accel.walk_closest(&r, tmax, counts, |id, tmax| {
+        if let Some(h) = accel.prims[id].intersect(&r, *tmax, &mut inner) {
+            *tmax = h.t();
+            best = Some((id, h));
+        }
+    });
+    counts.node_visits += inner.node_visits;
+    counts.prim_tests += inner.prim_tests;
+    let (id, h) = best?;
+    let mut hit = accel.prims[id].surface(&r, &h, &accel.attributes);
+    hit.object = accel.objects[id];
+    Some(hit)
+}
+
+#[cfg_attr(not(feature = "portable"), multiversion::multiversion(targets("x86_64+avx2+fma")))]
+fn shadow(
+    accel: &Accel,
+    ray: &Ray,
+    tmax: f32,
+    counts: &mut RayCounts,
+    each: &mut dyn FnMut(u32, Cross) -> ControlFlow<()>,
+) -> bool {
+    let r = TestRay::new(ray);
+    let mut inner = RayCounts::default();
+    let walked = accel.walk_any(&r, tmax, counts, |id| {
+        accel.prims[id].crossings(&r, tmax, &accel.attributes, &mut inner, each)
+    });
+    counts.node_visits += inner.node_visits;
+    counts.prim_tests += inner.prim_tests;
+    walked.is_continue()
 }

@@ -25,10 +25,12 @@ pub struct Triangle {
 /// A ray prepared for the watertight test: the axis permutation and the shear.
 #[derive(Clone, Copy, Debug)]
 pub struct WoopRay {
-    o: Vec3A,
-    d: Vec3A,
-    k: [usize; 3],
-    s: [f32; 3],
+    pub(crate) o: Vec3A,
+    pub(crate) d: Vec3A,
+    /// The axes permuted so that the direction's largest component is the last.
+    pub(crate) k: [usize; 3],
+    /// The shear: the x and y slopes along the largest axis, and its reciprocal.
+    pub(crate) s: [f32; 3],
 }
 
 impl WoopRay {

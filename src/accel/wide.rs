@@ -1,0 +1,533 @@
+//! snell's own 8-wide BVH and its traversal kernel.
+//!
+//! obvhs builds the tree (PLOC, reinsertion, and the SAH collapse into a compressed
+//! wide BVH); [`WideBvh::from_cwbvh`] keeps that tree's shape and lays it out again
+//! for this kernel:
+//!
+//! - **Full-precision boxes.** Each child's box is the exact f32 union of its
+//!   primitives' boxes, not obvhs's 8-bit grid, so a ray enters fewer boxes and no
+//!   box needs unpacking on every visit.
+//! - **One 8-wide test per node.** The six planes of the eight children are stored as
+//!   lanes (`lo[axis]`, `hi[axis]`, two `Vec4`s of four children each), and the slab
+//!   test runs over all eight children at once, with no unpacking and no shuffles:
+//!   SSE on baseline x86-64, and its VEX form in the clone that runs on CPUs with
+//!   AVX2 ([`super`] picks the clone at run time).
+//! - **Near to far.** A closest-hit walk visits the children it enters in order of
+//!   entry distance and skips, when it pops one, any child entered beyond the nearest
+//!   hit found so far. A shadow walk needs no order and stops at the first crossing
+//!   its visitor says blocks the light.
+//! - **No fixed epsilon, and rounding cannot lose a box.** Boxes count from t = 0.
+//!   Each near distance `(p − o)·(1/d)` is within γ₃ of its exact value (three
+//!   roundings: the difference, the reciprocal, the product), and rounding keeps its
+//!   sign. Each far distance is computed as `(p − o)·((1/d)(1 + 2γ₃))`, four
+//!   roundings and the widening of pbrt-v4 §6.8.2, which leaves it above its exact
+//!   value. So a ray enters a box whenever its exact slabs overlap, and no fixed
+//!   epsilon is needed. Direction components smaller than 1e-20 are taken as
+//!   ±1e-20: such a ray moves sideways by less than 1e-20 of its length.
+//!
+//! The stack grows as it needs to, so no tree is too deep for it;
+//! [`super::Accel::build`] splits trees deeper than [`super::TRAVERSAL_STACK`]
+//! anyway, as they are slow to walk.
+
+use crate::geometry::{WoopRay, gamma};
+use glam::{Vec3A, Vec4};
+use obvhs::cwbvh::CwBvh;
+use std::cell::Cell;
+use std::ops::ControlFlow;
+
+/// Lanes per node.
+const WIDTH: usize = 8;
+
+
+/// A leaf reference: this bit set, and either [`TRIANGLES`] and the index of a
+/// [`TriangleLeaf`] in the low 30 bits, or the first primitive in the bits above a
+/// two-bit count.
+const LEAF: u32 = 1 << 31;
+const TRIANGLES: u32 = 1 << 30;
+const INDEX: u32 = TRIANGLES - 1;
+
+/// The most primitives one tree may hold, so that a leaf reference has room for its
+/// first primitive ([`super::Accel::build`] splits larger sets).
+pub const MAX_PRIMITIVES: usize = 1 << 28;
+
+/// One node: the boxes of up to eight children and what each child is.
+#[derive(Clone, Debug)]
+#[repr(C, align(64))]
+pub struct WideNode {
+    /// The children's lower planes per axis (`lo[axis][half]` holds four lanes), and
+    /// their upper planes. An empty child's box is [+∞, −∞], which no ray enters.
+    lo: [[Vec4; 2]; 3],
+    hi: [[Vec4; 2]; 3],
+    /// An inner child's node index, or a leaf reference ([`LEAF`]).
+    child: [u32; WIDTH],
+    /// Which lanes hold a child. An empty lane's box alone would keep every ray out,
+    /// but not a ray whose slab distances are NaN (an infinite origin), which the
+    /// comparisons below let in.
+    used: u32,
+}
+
+/// A BVH of [`WideNode`]s; node 0 is the root. Leaf references index the
+/// primitives in obvhs's leaf order, directly or through a [`TriangleLeaf`].
+#[derive(Clone, Debug, Default)]
+pub struct WideBvh {
+    nodes: Vec<WideNode>,
+    triangles: Vec<TriangleLeaf>,
+}
+
+/// A leaf of up to four triangles, their vertices as lanes (`v[vertex][axis]`), so
+/// that one 4-wide test rejects the triangles the ray passes beside.
+#[derive(Clone, Debug)]
+pub struct TriangleLeaf {
+    v: [[Vec4; 3]; 3],
+    /// The leaf's first primitive; lane i is primitive `first + i`.
+    first: u32,
+    /// Which lanes hold a triangle.
+    used: u32,
+}
+
+impl TriangleLeaf {
+    /// The lanes whose triangle the ray may cross before `tmax`. Every quantity is
+    /// computed exactly as [`crate::geometry::Triangle::intersect`] computes it (the
+    /// same operations on the same values, so the same bits), and a lane is rejected
+    /// only where that test returns None at once, with its own numbers:
+    ///
+    /// - the edge functions are all non-zero and of mixed signs (the ray passes
+    ///   beside the triangle);
+    /// - or, all of them non-zero and every value finite, the scaled distance lies
+    ///   beyond `tmax`, or the distance is negative beyond its error bound.
+    ///
+    /// The rest go to the scalar test, which decides them exactly as it always has:
+    /// the f64 recomputation of zero edge functions, the undecided distances, the
+    /// non-finite cases.
+    #[inline(always)]
+    fn candidates(&self, r: &WoopRay, tmax: f32) -> u32 {
+        let [kx, ky, kz] = r.k;
+        let (sx, sy, sz) = (Vec4::splat(r.s[0]), Vec4::splat(r.s[1]), Vec4::splat(r.s[2]));
+        let o = r.o.to_array();
+        let rel = |vertex: usize, axis: usize| self.v[vertex][axis] - Vec4::splat(o[axis]);
+        let sheared = |vertex: usize| {
+            let z = rel(vertex, kz);
+            (rel(vertex, kx) - sx * z, rel(vertex, ky) - sy * z, z)
+        };
+        let (ax, ay, az) = sheared(0);
+        let (bx, by, bz) = sheared(1);
+        let (cx, cy, cz) = sheared(2);
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let w = bx * ay - by * ax;
+        let zero = Vec4::ZERO;
+        let any_zero = u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero);
+        let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
+        let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+        let beside = (negative & positive) & !any_zero;
+        let mut rejected = beside.bitmask();
+        let open = !rejected & self.used;
+        if open == 0 {
+            return 0;
+        }
+        // The distance, for the lanes still open.
+        let det = u + v + w;
+        let t_scaled = u * (sz * az) + v * (sz * bz) + w * (sz * cz);
+        let tmax = Vec4::splat(tmax);
+        let beyond = (det.cmplt(zero) & t_scaled.cmplt(tmax * det)) | (det.cmpgt(zero) & t_scaled.cmpgt(tmax * det));
+        let inv_det = Vec4::ONE / det;
+        let t = t_scaled * inv_det;
+        let max_z = az.abs().max(bz.abs()).max(cz.abs()) * sz.abs();
+        let max_x = ax.abs().max(bx.abs()).max(cx.abs());
+        let max_y = ay.abs().max(by.abs()).max(cy.abs());
+        let delta_z = Vec4::splat(gamma(3)) * max_z;
+        let delta_x = Vec4::splat(gamma(5)) * (max_x + max_z);
+        let delta_y = Vec4::splat(gamma(5)) * (max_y + max_z);
+        let delta_e = Vec4::splat(2.0) * (Vec4::splat(gamma(2)) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+        let max_e = u.abs().max(v.abs()).max(w.abs());
+        let delta_t = Vec4::splat(3.0)
+            * (Vec4::splat(gamma(3)) * max_e * max_z + delta_e * max_z + delta_z * max_e)
+            * inv_det.abs();
+        let behind = t.cmplt(-delta_t) & t_scaled.abs().cmpgt(Vec4::splat(1e-30));
+        let finite = det.is_finite_mask() & t_scaled.is_finite_mask() & t.is_finite_mask() & delta_t.is_finite_mask();
+        let decided = (beyond | behind) & finite & det.cmpne(zero) & !any_zero;
+        rejected |= decided.bitmask();
+        !rejected & self.used
+    }
+}
+
+/// The ray as the node test wants it: origin, inverse direction (components below
+/// 1e-20 in size clamped to ±1e20, −0.0 taken as +), and which of each axis's two
+/// planes is its near one.
+#[derive(Clone, Copy, Debug)]
+pub struct NodeRay {
+    origin: [f32; 3],
+    inv_d: [f32; 3],
+    near_side: [usize; 3],
+}
+
+impl NodeRay {
+    #[inline]
+    pub fn new(origin: Vec3A, d: Vec3A) -> NodeRay {
+        let inv = |x: f32| {
+            if x.abs() < 1e-20 {
+                if x < 0.0 { -1e20 } else { 1e20 }
+            } else {
+                1.0 / x
+            }
+        };
+        let side = |x: f32| usize::from(x < 0.0);
+        NodeRay {
+            origin: origin.to_array(),
+            inv_d: [inv(d.x), inv(d.y), inv(d.z)],
+            near_side: [side(d.x), side(d.y), side(d.z)],
+        }
+    }
+}
+
+/// 1 + 2γ₃, the widening of each far distance.
+const FAR_SCALE: f32 = 1.0 + 2.0 * gamma(3);
+
+impl WideNode {
+    /// The entry distance of each child, and the mask of the children the ray enters
+    /// in [0, tmax]. Two halves of four lanes, in glam's `Vec4` (SSE, or its VEX
+    /// form in the AVX2 clone): the compiler's own vectorising of an 8-lane loop
+    /// shuffled more than it computed.
+    #[inline(always)]
+    fn intersect(&self, ray: &NodeRay, tmax: f32) -> ([Vec4; 2], u32) {
+        let mut near = [Vec4::ZERO; 2];
+        let mut mask = 0u32;
+        let planes = |axis: usize| {
+            if ray.near_side[axis] == 0 {
+                (&self.lo[axis], &self.hi[axis])
+            } else {
+                (&self.hi[axis], &self.lo[axis])
+            }
+        };
+        let (px, py, pz) = (planes(0), planes(1), planes(2));
+        let o = ray.origin.map(Vec4::splat);
+        let inv = ray.inv_d.map(Vec4::splat);
+        let far_inv = ray.inv_d.map(|v| Vec4::splat(v * FAR_SCALE));
+        for half in 0..2 {
+            // max and min as SSE computes them (no NaN arises: the inverse direction
+            // is finite and non-zero, and an infinite origin's NaN lanes are let in,
+            // which costs only a visit).
+            let t_near = ((px.0[half] - o[0]) * inv[0])
+                .max((py.0[half] - o[1]) * inv[1])
+                .max((pz.0[half] - o[2]) * inv[2])
+                .max(Vec4::ZERO);
+            let t_far = ((px.1[half] - o[0]) * far_inv[0])
+                .min((py.1[half] - o[1]) * far_inv[1])
+                .min((pz.1[half] - o[2]) * far_inv[2])
+                .min(Vec4::splat(tmax));
+            near[half] = t_near;
+            mask |= (t_near.cmple(t_far).bitmask()) << (half * 4);
+        }
+        (near, mask & self.used)
+    }
+}
+
+/// A stack of node and leaf references with their entry distances, packed as
+/// `(t bits << 32) | reference`. Its storage is borrowed from the thread for the
+/// walk and handed back after, so a ray neither clears a fresh array nor allocates
+/// (a walk nested inside another, an instance's, takes a fresh one).
+struct Stack {
+    entries: Vec<u64>,
+}
+
+thread_local! {
+    static STACKS: Cell<Vec<u64>> = const { Cell::new(Vec::new()) };
+}
+
+impl Stack {
+    #[inline(always)]
+    fn new() -> Stack {
+        let mut entries = STACKS.with(Cell::take);
+        entries.clear();
+        Stack { entries }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, t: f32, reference: u32) {
+        self.entries.push((u64::from(t.to_bits()) << 32) | u64::from(reference));
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(f32, u32)> {
+        let entry = self.entries.pop()?;
+        Some((f32::from_bits((entry >> 32) as u32), entry as u32))
+    }
+}
+
+impl Drop for Stack {
+    #[inline(always)]
+    fn drop(&mut self) {
+        let entries = std::mem::take(&mut self.entries);
+        STACKS.with(|s| s.set(entries));
+    }
+}
+
+/// Of the two or more children in `first` and the mask `rest`, push all but the
+/// nearest, farthest first, and return the nearest.
+#[inline(always)]
+fn nearest_first(node: &WideNode, near: &[Vec4; 2], first: usize, mut rest: u32, stack: &mut Stack) -> u32 {
+    let near = [near[0].to_array(), near[1].to_array()];
+    let t = |i: usize| near[i / 4][i % 4];
+    let second = rest.trailing_zeros() as usize;
+    rest &= rest - 1;
+    let (a, b) = if t(first) <= t(second) { (first, second) } else { (second, first) };
+    if rest == 0 {
+        stack.push(t(b), node.child[b]);
+        return node.child[a];
+    }
+    // Three or more: sort by distance, farthest first, by insertion.
+    let mut order = [(0.0f32, 0u32); WIDTH];
+    order[0] = (t(b), node.child[b]);
+    order[1] = (t(a), node.child[a]);
+    let mut n = 2;
+    while rest != 0 {
+        let i = rest.trailing_zeros() as usize;
+        rest &= rest - 1;
+        let entry = (t(i), node.child[i]);
+        let mut k = n;
+        while k > 0 && order[k - 1].0 < entry.0 {
+            order[k] = order[k - 1];
+            k -= 1;
+        }
+        order[k] = entry;
+        n += 1;
+    }
+    for &(t, r) in &order[..n - 1] {
+        stack.push(t, r);
+    }
+    order[n - 1].1
+}
+
+impl WideBvh {
+    /// obvhs's tree, its boxes recomputed at full precision from `boxes`, the
+    /// primitives' boxes in obvhs's leaf order; `triangle` gives the vertices of
+    /// each primitive (by the same index) that is a triangle.
+    pub fn from_cwbvh(
+        bvh: &CwBvh,
+        boxes: &[(Vec3A, Vec3A)],
+        triangle: &dyn Fn(usize) -> Option<[Vec3A; 3]>,
+    ) -> WideBvh {
+        if bvh.nodes.is_empty() {
+            return WideBvh::default();
+        }
+        let empty = WideNode {
+            lo: [[Vec4::INFINITY; 2]; 3],
+            hi: [[Vec4::NEG_INFINITY; 2]; 3],
+            child: [0; WIDTH],
+            used: 0,
+        };
+        let mut out = WideBvh {
+            nodes: vec![empty; bvh.nodes.len()],
+            triangles: Vec::new(),
+        };
+        out.fill(bvh, 0, boxes, triangle);
+        out
+    }
+
+    /// Fill node `index` from obvhs's node of the same index, and return its box.
+    fn fill(
+        &mut self,
+        bvh: &CwBvh,
+        index: u32,
+        boxes: &[(Vec3A, Vec3A)],
+        triangle: &dyn Fn(usize) -> Option<[Vec3A; 3]>,
+    ) -> (Vec3A, Vec3A) {
+        let node = bvh.nodes[index as usize];
+        let mut all = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+        for c in 0..WIDTH {
+            if node.is_child_empty(c) {
+                continue;
+            }
+            let (reference, (lo, hi)) = if node.is_leaf(c) {
+                let (first, count) = node.child_primitives(c);
+                let mut b = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+                for p in &boxes[first as usize..(first + count) as usize] {
+                    b = (b.0.min(p.0), b.1.max(p.1));
+                }
+                (self.leaf(first, count, triangle), b)
+            } else {
+                let child = node.child_node_index(c);
+                (child, self.fill(bvh, child, boxes, triangle))
+            };
+            let n = &mut self.nodes[index as usize];
+            n.child[c] = reference;
+            n.used |= 1 << c;
+            for axis in 0..3 {
+                let (half, lane) = (c / 4, c % 4);
+                n.lo[axis][half][lane] = lo[axis];
+                n.hi[axis][half][lane] = hi[axis];
+            }
+            all = (all.0.min(lo), all.1.max(hi));
+        }
+        all
+    }
+
+    /// The reference to a leaf of `count` primitives from `first`: a
+    /// [`TriangleLeaf`] when they are all triangles.
+    fn leaf(&mut self, first: u32, count: u32, triangle: &dyn Fn(usize) -> Option<[Vec3A; 3]>) -> u32 {
+        let tris: Option<Vec<[Vec3A; 3]>> = (first..first + count).map(|i| triangle(i as usize)).collect();
+        let Some(tris) = tris.filter(|t| t.len() <= 4 && self.triangles.len() < INDEX as usize) else {
+            return LEAF | (first << 2) | count;
+        };
+        let mut v = [[[0.0f32; 4]; 3]; 3];
+        for (lane, t) in tris.iter().enumerate() {
+            for (vertex, p) in t.iter().enumerate() {
+                for axis in 0..3 {
+                    v[vertex][axis][lane] = p[axis];
+                }
+            }
+        }
+        self.triangles.push(TriangleLeaf {
+            v: v.map(|vertex| vertex.map(Vec4::from_array)),
+            first,
+            used: (1 << tris.len()) - 1,
+        });
+        LEAF | TRIANGLES | (self.triangles.len() - 1) as u32
+    }
+
+    /// Hand the primitives of the leaf `reference` that the ray may cross to `visit`,
+    /// counting every primitive of the leaf in `tests`.
+    #[inline(always)]
+    fn leaf_candidates(
+        &self,
+        reference: u32,
+        woop: &WoopRay,
+        tmax: f32,
+        tests: &mut u64,
+        mut visit: impl FnMut(usize) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        if reference & TRIANGLES != 0 {
+            let leaf = &self.triangles[(reference & INDEX) as usize];
+            *tests += u64::from(leaf.used.count_ones());
+            let mut lanes = leaf.candidates(woop, tmax);
+            while lanes != 0 {
+                let i = lanes.trailing_zeros();
+                lanes &= lanes - 1;
+                visit((leaf.first + i) as usize)?;
+            }
+        } else {
+            let (first, count) = (((reference & !LEAF) >> 2) as usize, (reference & 3) as usize);
+            *tests += count as u64;
+            for id in first..first + count {
+                visit(id)?;
+            }
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Every primitive (by its index in leaf order) in a leaf whose box the ray enters
+    /// before `tmax`, handed to `visit` with the current `tmax`, which it may lower.
+    /// Children are visited near to far, and any entered beyond `tmax` when it is
+    /// popped is skipped. Adds the node visits to `nodes`.
+    #[inline(always)]
+    pub fn closest(
+        &self,
+        ray: &NodeRay,
+        woop: &WoopRay,
+        tmax: &mut f32,
+        (nodes, tests): (&mut u64, &mut u64),
+        mut visit: impl FnMut(usize, &mut f32),
+    ) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let mut stack = Stack::new();
+        // The node or leaf being visited; the stack holds the rest, nearest on top.
+        let mut current = 0u32;
+        loop {
+            if current & LEAF != 0 {
+                let _ = self.leaf_candidates(current, woop, *tmax, tests, |id| {
+                    visit(id, tmax);
+                    ControlFlow::Continue(())
+                });
+            } else {
+                *nodes += 1;
+                let node = &self.nodes[current as usize];
+                let (near, mask) = node.intersect(ray, *tmax);
+                if mask != 0 {
+                    let first = mask.trailing_zeros() as usize;
+                    let rest = mask & (mask - 1);
+                    if rest == 0 {
+                        // One child entered, the common case: straight to it.
+                        current = node.child[first];
+                        continue;
+                    }
+                    current = nearest_first(node, &near, first, rest, &mut stack);
+                    continue;
+                }
+            }
+            // Next: the nearest stacked entry not beyond the nearest hit so far.
+            loop {
+                match stack.pop() {
+                    None => return,
+                    Some((t, r)) if t <= *tmax => {
+                        current = r;
+                        break;
+                    }
+                    Some(_) => {}
+                }
+            }
+        }
+    }
+
+    /// Every primitive in a leaf whose box the ray enters before `tmax`, in no
+    /// particular order, until `visit` breaks. Adds the node visits to `nodes`.
+    #[inline(always)]
+    pub fn any(
+        &self,
+        ray: &NodeRay,
+        woop: &WoopRay,
+        tmax: f32,
+        (nodes, tests): (&mut u64, &mut u64),
+        mut visit: impl FnMut(usize) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        if self.nodes.is_empty() {
+            return ControlFlow::Continue(());
+        }
+        let mut stack = Stack::new();
+        let mut current = 0u32;
+        loop {
+            if current & LEAF != 0 {
+                self.leaf_candidates(current, woop, tmax, tests, &mut visit)?;
+            } else {
+                *nodes += 1;
+                let node = &self.nodes[current as usize];
+                let (_, mut mask) = node.intersect(ray, tmax);
+                if mask != 0 {
+                    // Any order will do: the first entered child next, the rest
+                    // stacked.
+                    current = node.child[mask.trailing_zeros() as usize];
+                    mask &= mask - 1;
+                    while mask != 0 {
+                        stack.push(0.0, node.child[mask.trailing_zeros() as usize]);
+                        mask &= mask - 1;
+                    }
+                    continue;
+                }
+            }
+            match stack.pop() {
+                Some((_, r)) => current = r,
+                None => return ControlFlow::Continue(()),
+            }
+        }
+    }
+
+    /// The depth of the tree: inner nodes on the longest path below the root.
+    pub fn depth(&self) -> u32 {
+        if self.nodes.is_empty() {
+            return 0;
+        }
+        let mut deepest = 0;
+        let mut stack = vec![(0u32, 0u32)];
+        while let Some((index, d)) = stack.pop() {
+            deepest = deepest.max(d);
+            let node = &self.nodes[index as usize];
+            for c in 0..WIDTH {
+                if node.used & (1 << c) != 0 && node.child[c] & LEAF == 0 {
+                    stack.push((node.child[c], d + 1));
+                }
+            }
+        }
+        deepest
+    }
+}
