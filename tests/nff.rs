@@ -427,9 +427,8 @@ fn spd_statistics_are_exact_inside_a_box_of_glass_walls() {
         Vec3A::new(0.0, 1.0, z1 as f32),
     ];
     for (inward, ior) in [(true, 1.5), (false, 1.0)] {
-        let mut text = String::from(
-            "v\nfrom 0.3 -0.7 0.2\nat 0.9 4 0.8\nup 0 0 1\nangle 100\nresolution 16 16\nl 0.1 0.2 0.3\n",
-        );
+        let mut text =
+            String::from("v\nfrom 0.3 -0.7 0.2\nat 0.9 4 0.8\nup 0 0 1\nangle 100\nresolution 16 16\nl 0.1 0.2 0.3\n");
         text += &format!("f 0.8 0.9 1 0.4 0.3 20 0.6 {ior}\n");
         for w in &walls {
             text += "p 4\n";
@@ -467,7 +466,10 @@ fn spd_statistics_are_exact_inside_a_box_of_glass_walls() {
             let r = render(&scene, &RenderSettings::for_scene(&o, &scene).unwrap(), &|| {});
             let c = r.counts;
             let cam = 16 * 16;
-            assert_eq!((c.camera_hits, c.reflection, c.refraction, c.shadow), (cam, 0, cam, cam));
+            assert_eq!(
+                (c.camera_hits, c.reflection, c.refraction, c.shadow),
+                (cam, 0, cam, cam)
+            );
         }
     }
 }

@@ -300,9 +300,9 @@ impl Accel {
         let (mut nodes, mut tests) = (0u64, 0u64);
         let mut flow = ControlFlow::Continue(());
         for part in &self.parts {
-            flow = part
-                .bvh
-                .any(&nray, &ray.woop, tmax, (&mut nodes, &mut tests), |id| visit(part.first + id));
+            flow = part.bvh.any(&nray, &ray.woop, tmax, (&mut nodes, &mut tests), |id| {
+                visit(part.first + id)
+            });
             if flow.is_break() {
                 break;
             }

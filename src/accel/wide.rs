@@ -38,7 +38,6 @@ use std::ops::ControlFlow;
 /// Lanes per node.
 const WIDTH: usize = 8;
 
-
 /// A leaf reference: this bit set, and either [`TRIANGLES`] and the index of a
 /// [`TriangleLeaf`] in the low 30 bits, or the first primitive in the bits above a
 /// two-bit count.
@@ -270,7 +269,11 @@ fn nearest_first(node: &WideNode, near: &[Vec4; 2], first: usize, mut rest: u32,
     let t = |i: usize| near[i / 4][i % 4];
     let second = rest.trailing_zeros() as usize;
     rest &= rest - 1;
-    let (a, b) = if t(first) <= t(second) { (first, second) } else { (second, first) };
+    let (a, b) = if t(first) <= t(second) {
+        (first, second)
+    } else {
+        (second, first)
+    };
     if rest == 0 {
         stack.push(t(b), node.child[b]);
         return node.child[a];

@@ -94,8 +94,9 @@ pub struct ExrArgs {
     /// Half-float colour channels (depth, position and ids stay float32).
     #[arg(long)]
     pub half: bool,
-    /// EXR compression.
-    #[arg(long, value_enum, default_value_t = Codec::Zip)]
+    /// EXR compression: none by default, as every codec costs more than 5% of a
+    /// short render; zip for files a third smaller.
+    #[arg(long, value_enum, default_value_t = Codec::None)]
     pub compression: Codec,
     /// Write tiles of SIZE×SIZE pixels instead of scan lines.
     #[arg(long, value_name = "SIZE", value_parser = clap::value_parser!(u32).range(1..=65536))]

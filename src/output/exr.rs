@@ -16,6 +16,9 @@ pub struct ExrWriter;
 /// The compression `--compression` chooses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Codec {
+    /// Uncompressed: the default, since any compression costs more than 5% of a
+    /// short render's time (docs/output.md has the measurements).
+    #[default]
     None,
     /// RLE: fast, for flat images.
     Rle,
@@ -23,7 +26,6 @@ pub enum Codec {
     Zips,
     /// ZIP in blocks of 16 scan lines: lossless and compact, what compositing
     /// applications write by default.
-    #[default]
     Zip,
     /// PIZ wavelets (lossless).
     Piz,

@@ -3,8 +3,12 @@
 //! real ones are), with every data pass and without. The write time is compared with
 //! the render's own time, measured in the same run.
 //!
-//! Run: `cargo bench --bench exr` (add `-- --quick` for one write each). Prints a
-//! Markdown table; docs/output.md keeps the results with their date and machine.
+//! A second table writes the five SPD scenes (from ../shared, when it is here),
+//! rendered with `--spd` on the default threads, with each lossless codec: short
+//! renders, where the write weighs most.
+//!
+//! Run: `cargo bench --bench exr` (add `-- --quick` for one write each). Prints two
+//! Markdown tables; docs/output.md keeps the results with their date and machine.
 
 use snell::colour::{ColourSpace, delta_e2000, xyz_from_rgb};
 use snell::film::{Aov, Layers};
@@ -112,5 +116,56 @@ fn main() {
             );
         }
         println!("| {label} | (render) | | | | {render_ms:.0} | | | |");
+    }
+    spd_table(runs, dir.path());
+}
+
+/// Each lossless codec on each SPD scene: write time against the render's.
+fn spd_table(runs: usize, dir: &Path) {
+    let spd = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes/spd");
+    if !spd.join("balls.nff").is_file() {
+        eprintln!("SKIPPED the SPD table: ../shared/scenes/spd is not here");
+        return;
+    }
+    println!();
+    println!("| SPD scene | compression | size (MB) | write (ms) | render (ms) | write / render |");
+    println!("|---|---|---:|---:|---:|---:|");
+    for name in ["balls", "mount", "teapot", "tetra", "tree"] {
+        let scene = Scene::load(&spd.join(format!("{name}.nff"))).unwrap();
+        let options = RenderOptions {
+            spd: true,
+            ..Default::default()
+        };
+        let settings = RenderSettings::for_scene(&options, &scene).unwrap();
+        let mut rendered = None;
+        let render_ms = median(
+            (0..runs.max(3))
+                .map(|_| {
+                    let start = Instant::now();
+                    rendered = render_film(&scene, &settings, &FilmOptions::default(), &|| {}, &|| false);
+                    start.elapsed().as_secs_f64() * 1e3
+                })
+                .collect(),
+        );
+        let rendered = rendered.unwrap();
+        for codec in [Codec::None, Codec::Rle, Codec::Zips, Codec::Zip, Codec::Piz] {
+            let mut info = ImageInfo::new(&scene, &settings);
+            info.codec = codec;
+            let out = dir.join("spd.exr");
+            let t = median(
+                (0..runs)
+                    .map(|_| {
+                        let t = Instant::now();
+                        ExrWriter.write(&rendered.film, &info, &out).unwrap();
+                        t.elapsed().as_secs_f64() * 1e3
+                    })
+                    .collect(),
+            );
+            let size = std::fs::metadata(&out).unwrap().len() as f64 / 1e6;
+            println!(
+                "| {name} | {codec:?} | {size:.2} | {t:.1} | {render_ms:.0} | {:.1}% |",
+                100.0 * t / render_ms
+            );
+        }
     }
 }

@@ -159,7 +159,11 @@ fn random_rays(lo: Vec3A, hi: Vec3A, seed: u64, length: f32) -> RaySet {
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
 
 /// Mrays/s of closest hits, and the hit count.
@@ -176,7 +180,11 @@ fn snell_closest(accel: &Accel, set: &RaySet) -> (f64, usize) {
         times.push(start.elapsed().as_secs_f64());
         if std::env::var_os("KERNEL_COUNTS").is_some() {
             let n = set.rays.len() as f64;
-            eprintln!("closest: {:.1} nodes, {:.1} tests per ray", counts.node_visits as f64 / n, counts.prim_tests as f64 / n);
+            eprintln!(
+                "closest: {:.1} nodes, {:.1} tests per ray",
+                counts.node_visits as f64 / n,
+                counts.prim_tests as f64 / n
+            );
         }
     }
     (set.rays.len() as f64 / median(times) * 1e-6, hits)
@@ -232,7 +240,11 @@ fn embree_harness(dir: &Path) -> Option<std::path::PathBuf> {
 /// Embree's closest Mrays/s, hits, any-hit Mrays/s and occluded count.
 fn embree(exe: &Path, dir: &Path, tris: &[[Vec3A; 3]], closest: &RaySet, any: &RaySet) -> (f64, usize, f64, usize) {
     let (m, c, a) = (dir.join("mesh.bin"), dir.join("closest.bin"), dir.join("any.bin"));
-    write_f32s(&m, tris.len(), tris.iter().flat_map(|t| t.iter().flat_map(|v| v.to_array())));
+    write_f32s(
+        &m,
+        tris.len(),
+        tris.iter().flat_map(|t| t.iter().flat_map(|v| v.to_array())),
+    );
     write_rays(&c, closest);
     write_rays(&a, any);
     let out = Command::new(exe)
@@ -254,7 +266,9 @@ fn main() {
     if harness.is_none() {
         eprintln!("Embree (libembree-dev) or cc is missing: snell's figures alone");
     }
-    println!("| mesh | triangles | rays | snell closest Mrays/s | Embree closest | ratio | snell any-hit Mrays/s | Embree any-hit | ratio | hits (snell / Embree) |");
+    println!(
+        "| mesh | triangles | rays | snell closest Mrays/s | Embree closest | ratio | snell any-hit Mrays/s | Embree any-hit | ratio | hits (snell / Embree) |"
+    );
     println!("|---|---:|---|---:|---:|---:|---:|---:|---:|---|");
     let meshes: Vec<(&str, Vec<[Vec3A; 3]>)> = vec![
         ("bumpy sphere", bumpy_sphere(23)),
@@ -287,7 +301,11 @@ fn main() {
                     .map(|(r, t)| (Ray::new(hi + (hi - lo) + r.o, Vec3A::new(0.6, 0.64, 0.48)), *t))
                     .collect(),
             };
-            eprintln!("missing rays: {:.2} Mrays/s closest, {:.2} any", snell_closest(&accel, &away).0, snell_any(&accel, &away).0);
+            eprintln!(
+                "missing rays: {:.2} Mrays/s closest, {:.2} any",
+                snell_closest(&accel, &away).0,
+                snell_any(&accel, &away).0
+            );
             if std::env::var_os("KERNEL_MISS_ONLY").is_some() {
                 return;
             }

@@ -15,7 +15,10 @@ What it does, from a clean checkout:
 - reports the median of each time: parse (snell: reading the file plus building the
   BVH; POV-Ray: its parse plus bounding time), trace, and total wall-clock time of
   the process, and the ratios POV-Ray / snell;
-- writes the table, with the date and the machine, to docs/povray.md.
+- runs snell once more on one thread, for the speed-up of the second core;
+- compares the ray counts: snell's --stats against POV-Ray's own statistics
+  (`+GS`: rays, shadow ray tests, reflected and refracted rays);
+- writes the tables, with the date and the machine, to docs/povray.md.
 
 Only the Python standard library is used.
 """
@@ -56,11 +59,18 @@ def seconds(pattern, text):
     return float(m.group(1)) if m else 0.0
 
 
-def run_snell(snell, nff, work):
+def count(pattern, text):
+    """The first integer after `pattern` in POV-Ray's statistics, or None."""
+    m = re.search(pattern + r"\s*([0-9]+)", text)
+    return int(m.group(1)) if m else None
+
+
+def run_snell(snell, nff, work, threads=2):
     stats = work / "stats.json"
     start = time.perf_counter()
     subprocess.run(
-        [snell, "render", str(nff), "--spd", "--quiet", "-o", str(work / "snell.exr"), "--stats-json", str(stats)],
+        [snell, "render", str(nff), "--spd", "--quiet", "--threads", str(threads), "-o", str(work / "snell.exr"),
+         "--stats-json", str(stats)],
         check=True,
     )
     total = time.perf_counter() - start
@@ -89,6 +99,11 @@ def run_povray(pov, work):
         "parse": seconds(r"Parse Time:", log) + seconds(r"Bounding Time:", log),
         "trace": seconds(r"Trace Time:", log),
         "total": total,
+        "rays": count(r"\nRays:", log),
+        "shadow": count(r"Shadow Ray Tests:", log),
+        "shadow_blocked": count(r"Shadow Ray Tests:\s*[0-9]+\s*Succeeded:", log),
+        "reflected": count(r"Reflected Rays:", log),
+        "refracted": count(r"Refracted Rays:", log),
     }
 
 
@@ -124,7 +139,8 @@ def main():
 
     ensure_povray()
     pov_version = subprocess.run(["povray", "--version"], capture_output=True, text=True)
-    pov_version = (pov_version.stdout + pov_version.stderr).splitlines()[0].strip()
+    pov_lines = (pov_version.stdout + pov_version.stderr).splitlines()
+    pov_version = next((l.strip() for l in pov_lines if l.startswith("POV-Ray")), pov_lines[0].strip())
     subprocess.run(["cargo", "build", "--release", "--locked", "--quiet"], cwd=ROOT, check=True)
     snell = str(ROOT / "target" / "release" / "snell")
 
@@ -146,6 +162,10 @@ def main():
                 row["pov_" + k] = med(pv, k)
             row["rays"] = sn[0]["rays"]
             row["mrays"] = row["rays"] / row["snell_trace"] / 1e6
+            one = [run_snell(snell, nff, work, threads=1)["trace"] for _ in range(args.runs)]
+            row["speedup"] = statistics.median(one) / row["snell_trace"]
+            row["snell_stats"] = sn[0]["stats"]
+            row["pov_counts"] = pv[0]
             rows.append(row)
             print(
                 f"{scene:7} snell parse {row['snell_parse']:.3f} trace {row['snell_trace']:.3f} "
@@ -186,9 +206,37 @@ def main():
         )
     lines += [
         "",
-        "Ratios are POV-Ray's time over snell's: above 1× snell is faster.",
+        "Ratios are POV-Ray's time over snell's: above 1× snell is faster. The goal is a "
+        "trace ratio of 3× or more (snell's trace at most a third of POV-Ray's).",
         "",
+        "## Two threads against one",
+        "",
+        "snell's trace on one thread over its trace on two, median of the same runs:",
+        "",
+        "| scene | speed-up |",
+        "|---|---:|",
     ]
+    for r in rows:
+        lines.append(f"| {r['scene']} | {r['speedup']:.2f}× |")
+    lines += [
+        "",
+        "## Ray counts",
+        "",
+        "snell's `--stats` (one eye ray per pixel corner, 513²) against POV-Ray's own "
+        "statistics (`+GS`, one per pixel, 512²). POV-Ray counts a shadow ray test per "
+        "light and intersection it shades, and reports how many were blocked.",
+        "",
+        "| scene | snell eye | snell shadow | snell reflection | snell refraction "
+        "| POV rays | POV shadow tests (blocked) | POV reflected | POV refracted |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        s, p = r["snell_stats"], r["pov_counts"]
+        lines.append(
+            f"| {r['scene']} | {s['camera']} | {s['shadow']} | {s['reflection']} | {s['refraction']} "
+            f"| {p['rays']} | {p['shadow']} ({p['shadow_blocked']}) | {p['reflected'] or 0} | {p['refracted'] or 0} |"
+        )
+    lines.append("")
     args.out.write_text("\n".join(lines))
     print(f"wrote {args.out}", file=sys.stderr)
 

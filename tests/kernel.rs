@@ -1,0 +1,236 @@
+//! The BVH kernel (src/accel/wide.rs) against a brute-force f64 reference: the same
+//! closest hits on random rays through random triangle soups and spheres at scales
+//! from 1e-6 to 1e9, any hits that agree with the closest ones, leaves of one to
+//! four triangles, and rays that must end (infinite and NaN origins).
+
+use glam::{DVec3, Vec3A};
+use snell::accel::{Accel, Crossing};
+use snell::geometry::{Geometry, Primitive, Ray, Sphere, Transform};
+use snell::sampler::SampleRng;
+
+/// What the reference knows of a primitive, in f64.
+enum Shape {
+    Triangle([DVec3; 3]),
+    Sphere(DVec3, f64),
+}
+
+/// The nearest crossing in (0, ∞) of each shape, exactly enough in f64, and how
+/// close the ray passes to deciding otherwise (a barycentric near 0, a grazing
+/// sphere), as a fraction of the shape's size.
+fn reference(o: DVec3, d: DVec3, shape: &Shape) -> Option<(f64, f64)> {
+    match shape {
+        Shape::Triangle([a, b, c]) => {
+            let (e1, e2) = (*b - *a, *c - *a);
+            let p = d.cross(e2);
+            let det = e1.dot(p);
+            if det == 0.0 {
+                return None;
+            }
+            let s = o - *a;
+            let u = s.dot(p) / det;
+            let q = s.cross(e1);
+            let v = d.dot(q) / det;
+            let t = e2.dot(q) / det;
+            let margin = u.min(v).min(1.0 - u - v);
+            (margin >= 0.0 && t > 0.0).then_some((t, margin))
+        }
+        Shape::Sphere(c, r) => {
+            let oc = o - *c;
+            let b = oc.dot(d);
+            let disc = b * b - (oc.length_squared() - r * r);
+            if disc < 0.0 {
+                return None;
+            }
+            let root = disc.sqrt();
+            let (t0, t1) = (-b - root, -b + root);
+            let t = if t0 > 0.0 { t0 } else { t1 };
+            (t > 0.0).then_some((t, root / r))
+        }
+    }
+}
+
+fn point(rng: &mut SampleRng, scale: f64, at: DVec3) -> DVec3 {
+    at + DVec3::new(rng.uniform() as f64, rng.uniform() as f64, rng.uniform() as f64) * scale
+}
+
+fn direction(rng: &mut SampleRng) -> DVec3 {
+    let z = 2.0 * rng.uniform() as f64 - 1.0;
+    let phi = std::f64::consts::TAU * rng.uniform() as f64;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    DVec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+/// A soup of `n` triangles and `n / 8` spheres in a cube of side `scale` at `at`,
+/// each primitive's material its own index, and the reference's copy of it.
+fn soup(rng: &mut SampleRng, n: usize, scale: f64, at: DVec3) -> (Accel, Vec<Shape>) {
+    let mut g = Geometry::default();
+    let mut shapes = Vec::new();
+    let size = scale * 0.15;
+    for _ in 0..n {
+        let c = point(rng, scale, at);
+        let v = [0, 1, 2].map(|_| c + (point(rng, size, DVec3::ZERO) - DVec3::splat(size * 0.5)));
+        let f = v.map(|p| p.as_vec3a());
+        if g.add_triangle(f, shapes.len() as u32, None).is_ok() {
+            // The reference sees the f32 vertices the BVH holds.
+            shapes.push(Shape::Triangle(f.map(|p| p.as_dvec3())));
+        }
+    }
+    for _ in 0..n / 8 {
+        let c = point(rng, scale, at).as_vec3a();
+        let r = (size * (0.1 + 0.3 * rng.uniform() as f64)) as f32;
+        g.prims.push(Primitive::Sphere(Sphere::new(
+            c,
+            r,
+            shapes.len() as u32,
+            &Transform::IDENTITY,
+        )));
+        shapes.push(Shape::Sphere(c.as_dvec3(), r as f64));
+    }
+    (Accel::build(g), shapes)
+}
+
+/// 20,000 random rays per scale, from points in and around the soup: the kernel's
+/// closest hit is the reference's, in which primitive and at what distance (to 1e-5
+/// of it, plus 1e-6 of the scene's size), except where the reference itself is
+/// within 1e-5 of deciding otherwise (a ray through an edge, a sphere it grazes, two
+/// crossings at nearly one distance, a hit at the origin).
+#[test]
+fn closest_hits_match_a_brute_force_f64_reference_at_every_scale() {
+    let mut rng = SampleRng::new(7, 0, 0);
+    for scale in [1e-6, 1e-3, 1.0, 1e3, 1e6, 1e9] {
+        for n in [1, 3, 4, 5, 40, 2000] {
+            let at = DVec3::new(0.3, -0.2, 0.1) * scale;
+            let (accel, shapes) = soup(&mut rng, n, scale, at);
+            let (mut checked, mut ambiguous) = (0, 0);
+            let rays = if n < 100 { 2000 } else { 20_000 };
+            for _ in 0..rays {
+                let o = point(&mut rng, scale * 1.6, at - DVec3::splat(scale * 0.3));
+                let d = direction(&mut rng);
+                let ray = Ray::new(o.as_vec3a(), d.as_vec3a());
+                // The reference traces the f32 ray the kernel gets, in f64.
+                let (o, d) = (ray.o.as_dvec3(), ray.d.as_dvec3());
+                let mut hits: Vec<(f64, f64, usize)> = shapes
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, s)| reference(o, d, s).map(|(t, m)| (t, m, i)))
+                    .collect();
+                hits.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let got = accel.closest_hit(&ray, f32::INFINITY);
+                let near_tie = hits.len() > 1 && (hits[1].0 - hits[0].0) <= 1e-5 * hits[0].0;
+                let near_edge = hits.first().is_some_and(|h| h.1 < 1e-5);
+                let grazing_miss = shapes.iter().any(|s| match s {
+                    Shape::Triangle([a, b, c]) => {
+                        // A miss by less than 1e-5 of the triangle's size.
+                        let (e1, e2) = (*b - *a, *c - *a);
+                        let p = d.cross(e2);
+                        let det = e1.dot(p);
+                        let s = o - *a;
+                        let u = s.dot(p) / det;
+                        let v = d.dot(s.cross(e1)) / det;
+                        let m = u.min(v).min(1.0 - u - v);
+                        m < 0.0 && m > -1e-5
+                    }
+                    Shape::Sphere(c, r) => {
+                        let oc = o - *c;
+                        let b = oc.dot(d);
+                        let disc = b * b - (oc.length_squared() - r * r);
+                        disc < 0.0 && disc > -1e-4 * r * r
+                    }
+                });
+                if near_tie || near_edge || grazing_miss || hits.first().is_some_and(|h| h.0 < 1e-5 * scale) {
+                    ambiguous += 1;
+                    continue;
+                }
+                checked += 1;
+                match (hits.first(), got) {
+                    (None, None) => {}
+                    (Some(&(t, _, i)), Some(h)) => {
+                        assert_eq!(h.material as usize, i, "scale {scale}, n {n}: another primitive");
+                        // Relative to the distance, and to the coordinates' own
+                        // rounding (1e-6 of the scene's size) for a hit near the origin.
+                        assert!(
+                            ((h.t as f64) - t).abs() <= 1e-5 * t + 1e-6 * scale,
+                            "scale {scale}, n {n}: t {} against {t}",
+                            h.t
+                        );
+                    }
+                    (want, got) => panic!(
+                        "scale {scale}, n {n}: reference {:?}, kernel {:?}",
+                        want.map(|h| h.0),
+                        got.map(|h| h.t)
+                    ),
+                }
+            }
+            assert!(
+                ambiguous * 20 < checked,
+                "scale {scale}, n {n}: {ambiguous} ambiguous rays of {checked}"
+            );
+        }
+    }
+}
+
+/// The any-hit walk agrees with the closest hit: a segment is blocked exactly when
+/// the closest hit lies inside it (away from its end, where rounding may decide).
+#[test]
+fn any_hits_agree_with_closest_hits() {
+    let mut rng = SampleRng::new(11, 0, 0);
+    for scale in [1e-4, 1.0, 1e5] {
+        let (accel, _) = soup(&mut rng, 3000, scale, DVec3::ZERO);
+        let mut blocked = 0;
+        for _ in 0..20_000 {
+            let o = point(&mut rng, scale, DVec3::ZERO).as_vec3a();
+            let d = direction(&mut rng).as_vec3a();
+            let tmax = (scale * 0.3 * rng.uniform() as f64) as f32;
+            let ray = Ray::new(o, d);
+            let closest = accel.closest_hit(&ray, f32::INFINITY).map(|h| h.t);
+            if closest.is_some_and(|t| (t - tmax).abs() < 1e-4 * tmax) {
+                continue;
+            }
+            let reached = accel.shadow(&ray, tmax, &mut Default::default(), |_, _| Crossing::Stop);
+            let inside = closest.is_some_and(|t| t < tmax);
+            assert_eq!(!reached, inside, "scale {scale}: closest {closest:?}, tmax {tmax}");
+            blocked += inside as usize;
+        }
+        assert!(blocked > 2000, "{blocked} blocked segments");
+    }
+}
+
+/// Rays whose slabs come out NaN (an infinite origin) or whose every value is NaN
+/// end, and hit nothing; axis-parallel rays find what they point at.
+#[test]
+fn degenerate_rays_end() {
+    let mut rng = SampleRng::new(3, 0, 0);
+    let (accel, _) = soup(&mut rng, 500, 1.0, DVec3::ZERO);
+    for o in [
+        Vec3A::new(f32::INFINITY, 0.5, 0.5),
+        Vec3A::new(f32::NEG_INFINITY, f32::INFINITY, 0.0),
+        Vec3A::splat(f32::NAN),
+    ] {
+        for d in [Vec3A::X, -Vec3A::Y, Vec3A::new(0.6, 0.0, 0.8), Vec3A::splat(f32::NAN)] {
+            let ray = Ray::new(o, d);
+            assert!(accel.closest_hit(&ray, f32::INFINITY).is_none(), "{o} {d}");
+            assert!(accel.shadow(&ray, f32::INFINITY, &mut Default::default(), |_, _| Crossing::Stop));
+        }
+    }
+    // Along each axis, from outside the soup's box, through its middle.
+    let mut g = Geometry::default();
+    g.add_triangle(
+        [
+            Vec3A::new(-1.0, -1.0, 0.0),
+            Vec3A::new(1.0, -1.0, 0.0),
+            Vec3A::new(0.0, 1.0, 0.0),
+        ],
+        0,
+        None,
+    )
+    .unwrap();
+    let accel = Accel::build(g);
+    let hit = accel
+        .closest_hit(&Ray::new(Vec3A::new(0.0, 0.0, -5.0), Vec3A::Z), f32::INFINITY)
+        .unwrap();
+    assert_eq!(hit.t, 5.0);
+    let hit = accel
+        .closest_hit(&Ray::new(Vec3A::new(0.0, 0.0, 5.0), -Vec3A::Z), f32::INFINITY)
+        .unwrap();
+    assert_eq!(hit.t, 5.0);
+}
