@@ -348,14 +348,12 @@ fn split_outliers(prims: Vec<Item>) -> (Vec<Item>, Vec<Item>) {
     (core, outliers)
 }
 
-// The two walks, compiled twice: for baseline x86-64 (SSE2) and for CPUs with AVX2
-// and FMA, picked at run time by CPU detection (multiversion). The node test's
-// 8-wide loops become one AVX instruction per step in the second. Neither uses fused
-// multiply-adds (Rust never contracts `a * b + c`), so both give the same bits; the
-// `portable` feature builds only the baseline, to check that
-// (tests/bench/isa_paths.sh).
+// The two walks. (An AVX2/FMA clone of each, picked at run time, was measured 4–9%
+// slower than this baseline code on the SPD scenes: the kernel's 4-lane code gains
+// nothing from AVX2, and the switches between AVX and SSE code cost. See
+// docs/benchmarks.md.)
 
-#[cfg_attr(not(feature = "portable"), multiversion::multiversion(targets("x86_64+avx2+fma")))]
+#[inline(always)]
 fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<SurfaceHit> {
     let r = TestRay::new(ray);
     let mut best: Option<(usize, Hit)> = None;
@@ -374,7 +372,7 @@ fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> O
     Some(hit)
 }
 
-#[cfg_attr(not(feature = "portable"), multiversion::multiversion(targets("x86_64+avx2+fma")))]
+#[inline(always)]
 fn shadow(
     accel: &Accel,
     ray: &Ray,

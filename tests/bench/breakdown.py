@@ -6,9 +6,12 @@ Usage: python3 tests/bench/breakdown.py [--spd DIR] [--out docs/breakdown.md]
 Renders each SPD scene in --spd mode under `perf record` (installing the Debian
 package `linux-perf` when perf is missing) and sorts the samples of the render's
 worker threads by function:
-- BVH traversal: `Accel::closest_hit_counted` and `Accel::shadow` (obvhs's traversal
-  loop runs inlined in them);
-- primitive tests: `Sphere::crossings`, `Cone::crossings`, `Triangle::intersect`
+- BVH traversal: the two walks in `snell::accel` (`closest_hit` and `shadow`, each
+  in its baseline and AVX2 clone, with the kernel of `accel/wide.rs` inlined in
+  them, the 4-wide triangle-leaf test included) and any of `accel::wide` left out of
+  line;
+- primitive tests: `Primitive::intersect` and `Primitive::crossings` (the dispatch),
+  `Sphere::crossings`, `Cone::crossings`, `Triangle::intersect` and its f64 fallback
   (kept out of line for this, at no measurable cost);
 - shading and the rest: everything else the workers run (the recursion, spectra,
   Phong, the sampler, camera rays, film rows).
@@ -29,8 +32,16 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENES = ["balls", "mount", "teapot", "tetra", "tree"]
-TRAVERSAL = ("snell::accel::Accel::closest_hit_counted", "snell::accel::Accel::shadow")
-TESTS = ("Sphere::crossings", "Sphere::intersect", "Cone::crossings", "Triangle::intersect")
+TRAVERSAL = ("snell::accel::closest_hit", "snell::accel::shadow", "snell::accel::wide::", "snell::accel::Accel::")
+TESTS = (
+    "Sphere::crossings",
+    "Sphere::intersect",
+    "Cone::crossings",
+    "Triangle::intersect",
+    "Triangle::plane_distance_f64",
+    "Primitive::intersect",
+    "Primitive::crossings",
+)
 
 
 def ensure_perf():
