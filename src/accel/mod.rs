@@ -12,7 +12,9 @@
 //! boxes of near ones. snell's code intersects the primitives in the leaves (the
 //! watertight triangle test, the analytic sphere and cone).
 
-use crate::geometry::{Cross, Geometry, Hit, Primitive, Ray, SurfaceHit, TestRay, VertexAttributes, gamma};
+use crate::geometry::{
+    Cross, Geometry, Hit, Primitive, Ray, SurfaceHit, TestRay, TriangleHit, VertexAttributes, gamma,
+};
 use crate::stats::RayCounts;
 use glam::Vec3A;
 use obvhs::aabb::Aabb;
@@ -272,14 +274,14 @@ impl Accel {
         ray: &TestRay,
         mut tmax: f32,
         counts: &mut RayCounts,
-        mut visit: impl FnMut(usize, &mut f32),
+        mut visit: impl FnMut(usize, Option<TriangleHit>, &mut f32),
     ) {
         let nray = NodeRay::new(ray.ray.o, ray.ray.d);
         let (mut nodes, mut tests) = (0u64, 0u64);
         for part in &self.parts {
             part.bvh
-                .closest(&nray, &ray.woop, &mut tmax, (&mut nodes, &mut tests), |id, tmax| {
-                    visit(part.first + id, tmax)
+                .closest(&nray, &ray.woop, &mut tmax, (&mut nodes, &mut tests), |id, hit, tmax| {
+                    visit(part.first + id, hit, tmax)
                 });
         }
         counts.node_visits += nodes;
@@ -358,8 +360,12 @@ fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> O
     let r = TestRay::new(ray);
     let mut best: Option<(usize, Hit)> = None;
     let mut inner = RayCounts::default();
-    accel.walk_closest(&r, tmax, counts, |id, tmax| {
-        if let Some(h) = accel.prims[id].intersect(&r, *tmax, &mut inner) {
+    accel.walk_closest(&r, tmax, counts, |id, decided, tmax| {
+        let hit = match decided {
+            Some(h) => Some(Hit::At { t: h.t, local: h.b }),
+            None => accel.prims[id].intersect(&r, *tmax, &mut inner),
+        };
+        if let Some(h) = hit {
             *tmax = h.t();
             best = Some((id, h));
         }

@@ -29,7 +29,7 @@
 //! [`super::Accel::build`] splits trees deeper than [`super::TRAVERSAL_STACK`]
 //! anyway, as they are slow to walk.
 
-use crate::geometry::{WoopRay, gamma};
+use crate::geometry::{TriangleHit, WoopRay, gamma};
 use glam::{Vec3A, Vec4};
 use obvhs::cwbvh::CwBvh;
 use std::cell::Cell;
@@ -100,6 +100,15 @@ impl TriangleLeaf {
     /// non-finite cases.
     #[inline(always)]
     fn candidates(&self, r: &WoopRay, tmax: f32) -> u32 {
+        self.test(r, tmax).open
+    }
+
+    /// [`TriangleLeaf::candidates`], and of those the lanes whose hit is decided
+    /// here as the scalar test decides it (all three edge functions non-zero of one
+    /// sign, every value finite, the distance beyond its error bound), with that
+    /// hit's distance and barycentrics, the same bits as the scalar test's.
+    #[inline(always)]
+    fn test(&self, r: &WoopRay, tmax: f32) -> LeafTest {
         let [kx, ky, kz] = r.k;
         let (sx, sy, sz) = (Vec4::splat(r.s[0]), Vec4::splat(r.s[1]), Vec4::splat(r.s[2]));
         let o = r.o.to_array();
@@ -122,7 +131,7 @@ impl TriangleLeaf {
         let mut rejected = beside.bitmask();
         let open = !rejected & self.used;
         if open == 0 {
-            return 0;
+            return LeafTest::default();
         }
         // The distance, for the lanes still open.
         let det = u + v + w;
@@ -144,10 +153,33 @@ impl TriangleLeaf {
             * inv_det.abs();
         let behind = t.cmplt(-delta_t) & t_scaled.abs().cmpgt(Vec4::splat(1e-30));
         let finite = det.is_finite_mask() & t_scaled.is_finite_mask() & t.is_finite_mask() & delta_t.is_finite_mask();
-        let decided = (beyond | behind) & finite & det.cmpne(zero) & !any_zero;
+        let exact = finite & det.cmpne(zero) & !any_zero;
+        let decided = (beyond | behind) & exact;
         rejected |= decided.bitmask();
-        !rejected & self.used
+        let open = !rejected & self.used;
+        let hit = t.cmpgt(delta_t) & t_scaled.abs().cmpgt(Vec4::splat(1e-30)) & exact;
+        LeafTest {
+            open,
+            hits: hit.bitmask() & open,
+            t: t.to_array(),
+            t_scaled: t_scaled.to_array(),
+            det: det.to_array(),
+            b: [(u * inv_det).to_array(), (v * inv_det).to_array(), (w * inv_det).to_array()],
+        }
     }
+}
+
+/// What the 4-wide test found in a triangle leaf ([`TriangleLeaf::test`]).
+#[derive(Default)]
+struct LeafTest {
+    /// The lanes the ray may cross.
+    open: u32,
+    /// Of those, the lanes whose hit is decided, with these values.
+    hits: u32,
+    t: [f32; 4],
+    t_scaled: [f32; 4],
+    det: [f32; 4],
+    b: [[f32; 4]; 3],
 }
 
 /// The ray as the node test wants it: origin, inverse direction (components below
@@ -419,7 +451,9 @@ impl WideBvh {
     }
 
     /// Every primitive (by its index in leaf order) in a leaf whose box the ray enters
-    /// before `tmax`, handed to `visit` with the current `tmax`, which it may lower.
+    /// before `tmax`, handed to `visit` with the current `tmax`, which it may lower;
+    /// for a triangle whose hit the 4-wide leaf test decided, with that hit (closer
+    /// than `tmax`), which `visit` takes as the triangle's own test would give it.
     /// Children are visited near to far, and any entered beyond `tmax` when it is
     /// popped is skipped. Adds the node visits to `nodes`.
     #[inline(always)]
@@ -429,7 +463,7 @@ impl WideBvh {
         woop: &WoopRay,
         tmax: &mut f32,
         (nodes, tests): (&mut u64, &mut u64),
-        mut visit: impl FnMut(usize, &mut f32),
+        mut visit: impl FnMut(usize, Option<TriangleHit>, &mut f32),
     ) {
         if self.nodes.is_empty() {
             return;
@@ -438,9 +472,34 @@ impl WideBvh {
         // The node or leaf being visited; the stack holds the rest, nearest on top.
         let mut current = 0u32;
         loop {
-            if current & LEAF != 0 {
+            if current & (LEAF | TRIANGLES) == LEAF | TRIANGLES {
+                let leaf = &self.triangles[(current & INDEX) as usize];
+                *tests += u64::from(leaf.used.count_ones());
+                let found = leaf.test(woop, *tmax);
+                let mut lanes = found.open;
+                while lanes != 0 {
+                    let i = lanes.trailing_zeros() as usize;
+                    lanes &= lanes - 1;
+                    let id = (leaf.first as usize) + i;
+                    if found.hits & (1 << i) == 0 {
+                        visit(id, None, tmax);
+                        continue;
+                    }
+                    // The scalar test's own comparison with tmax, which an earlier
+                    // lane of this leaf may have lowered.
+                    let (det, t_scaled) = (found.det[i], found.t_scaled[i]);
+                    if (det < 0.0 && t_scaled < *tmax * det) || (det > 0.0 && t_scaled > *tmax * det) {
+                        continue;
+                    }
+                    let hit = TriangleHit {
+                        t: found.t[i],
+                        b: [found.b[0][i], found.b[1][i], found.b[2][i]],
+                    };
+                    visit(id, Some(hit), tmax);
+                }
+            } else if current & LEAF != 0 {
                 let _ = self.leaf_candidates(current, woop, *tmax, tests, |id| {
-                    visit(id, tmax);
+                    visit(id, None, tmax);
                     ControlFlow::Continue(())
                 });
             } else {
