@@ -210,8 +210,9 @@ impl Accel {
             leaf_boxes.push((b.min, b.max));
         }
         let placed = &self.prims[first..];
+        let attributes = &self.attributes;
         let triangle = |i: usize| match &placed[i] {
-            Primitive::Triangle(t) => Some(t.p),
+            Primitive::Triangle(t) => Some((t.p, t.outward(attributes), t.material)),
             _ => None,
         };
         let bvh = WideBvh::from_cwbvh(&bvh, &leaf_boxes, &triangle);
@@ -296,14 +297,14 @@ impl Accel {
         ray: &TestRay,
         tmax: f32,
         counts: &mut RayCounts,
-        mut visit: impl FnMut(usize) -> ControlFlow<()>,
+        mut visit: impl FnMut(usize, Option<(u32, Cross)>) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let nray = NodeRay::new(ray.ray.o, ray.ray.d);
         let (mut nodes, mut tests) = (0u64, 0u64);
         let mut flow = ControlFlow::Continue(());
         for part in &self.parts {
-            flow = part.bvh.any(&nray, &ray.woop, tmax, (&mut nodes, &mut tests), |id| {
-                visit(part.first + id)
+            flow = part.bvh.any(&nray, &ray.woop, tmax, (&mut nodes, &mut tests), |id, c| {
+                visit(part.first + id, c)
             });
             if flow.is_break() {
                 break;
@@ -388,8 +389,9 @@ fn shadow(
 ) -> bool {
     let r = TestRay::new(ray);
     let mut inner = RayCounts::default();
-    let walked = accel.walk_any(&r, tmax, counts, |id| {
-        accel.prims[id].crossings(&r, tmax, &accel.attributes, &mut inner, each)
+    let walked = accel.walk_any(&r, tmax, counts, |id, decided| match decided {
+        Some((material, cross)) => each(material, cross),
+        None => accel.prims[id].crossings(&r, tmax, &accel.attributes, &mut inner, each),
     });
     counts.node_visits += inner.node_visits;
     counts.prim_tests += inner.prim_tests;

@@ -29,7 +29,7 @@
 //! [`super::Accel::build`] splits trees deeper than [`super::TRAVERSAL_STACK`]
 //! anyway, as they are slow to walk.
 
-use crate::geometry::{TriangleHit, WoopRay, gamma};
+use crate::geometry::{Cross, TriangleHit, WoopRay, gamma};
 use glam::{Vec3A, Vec4};
 use obvhs::cwbvh::CwBvh;
 use std::cell::Cell;
@@ -78,11 +78,18 @@ pub struct WideBvh {
 #[derive(Clone, Debug)]
 pub struct TriangleLeaf {
     v: [[Vec4; 3]; 3],
+    /// Each triangle's outward normal and material, so that a shadow ray's crossing
+    /// needs nothing else.
+    outward: [Vec3A; 4],
+    material: [u32; 4],
     /// The leaf's first primitive; lane i is primitive `first + i`.
     first: u32,
     /// Which lanes hold a triangle.
     used: u32,
 }
+
+/// What a leaf needs of a triangle: its vertices, its outward normal and material.
+pub type LeafTriangle = ([Vec3A; 3], Vec3A, u32);
 
 impl TriangleLeaf {
     /// The lanes whose triangle the ray may cross before `tmax`. Every quantity is
@@ -340,7 +347,7 @@ impl WideBvh {
     pub fn from_cwbvh(
         bvh: &CwBvh,
         boxes: &[(Vec3A, Vec3A)],
-        triangle: &dyn Fn(usize) -> Option<[Vec3A; 3]>,
+        triangle: &dyn Fn(usize) -> Option<LeafTriangle>,
     ) -> WideBvh {
         if bvh.nodes.is_empty() {
             return WideBvh::default();
@@ -365,7 +372,7 @@ impl WideBvh {
         bvh: &CwBvh,
         index: u32,
         boxes: &[(Vec3A, Vec3A)],
-        triangle: &dyn Fn(usize) -> Option<[Vec3A; 3]>,
+        triangle: &dyn Fn(usize) -> Option<LeafTriangle>,
     ) -> (Vec3A, Vec3A) {
         let node = bvh.nodes[index as usize];
         let mut all = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
@@ -399,21 +406,27 @@ impl WideBvh {
 
     /// The reference to a leaf of `count` primitives from `first`: a
     /// [`TriangleLeaf`] when they are all triangles.
-    fn leaf(&mut self, first: u32, count: u32, triangle: &dyn Fn(usize) -> Option<[Vec3A; 3]>) -> u32 {
-        let tris: Option<Vec<[Vec3A; 3]>> = (first..first + count).map(|i| triangle(i as usize)).collect();
+    fn leaf(&mut self, first: u32, count: u32, triangle: &dyn Fn(usize) -> Option<LeafTriangle>) -> u32 {
+        let tris: Option<Vec<LeafTriangle>> = (first..first + count).map(|i| triangle(i as usize)).collect();
         let Some(tris) = tris.filter(|t| t.len() <= 4 && self.triangles.len() < INDEX as usize) else {
             return LEAF | (first << 2) | count;
         };
         let mut v = [[[0.0f32; 4]; 3]; 3];
-        for (lane, t) in tris.iter().enumerate() {
+        let mut outward = [Vec3A::Z; 4];
+        let mut material = [0; 4];
+        for (lane, (t, n, m)) in tris.iter().enumerate() {
             for (vertex, p) in t.iter().enumerate() {
                 for axis in 0..3 {
                     v[vertex][axis][lane] = p[axis];
                 }
             }
+            outward[lane] = *n;
+            material[lane] = *m;
         }
         self.triangles.push(TriangleLeaf {
             v: v.map(|vertex| vertex.map(Vec4::from_array)),
+            outward,
+            material,
             first,
             used: (1 << tris.len()) - 1,
         });
@@ -533,7 +546,9 @@ impl WideBvh {
     }
 
     /// Every primitive in a leaf whose box the ray enters before `tmax`, in no
-    /// particular order, until `visit` breaks. Adds the node visits to `nodes`.
+    /// particular order, until `visit` breaks; for a triangle whose crossing the
+    /// 4-wide leaf test decided, with its material and that crossing, as the
+    /// triangle's own test would give them. Adds the node visits to `nodes`.
     #[inline(always)]
     pub fn any(
         &self,
@@ -541,7 +556,7 @@ impl WideBvh {
         woop: &WoopRay,
         tmax: f32,
         (nodes, tests): (&mut u64, &mut u64),
-        mut visit: impl FnMut(usize) -> ControlFlow<()>,
+        mut visit: impl FnMut(usize, Option<(u32, Cross)>) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         if self.nodes.is_empty() {
             return ControlFlow::Continue(());
@@ -549,8 +564,24 @@ impl WideBvh {
         let mut stack = Stack::new();
         let mut current = 0u32;
         loop {
-            if current & LEAF != 0 {
-                self.leaf_candidates(current, woop, tmax, tests, &mut visit)?;
+            if current & (LEAF | TRIANGLES) == LEAF | TRIANGLES {
+                let leaf = &self.triangles[(current & INDEX) as usize];
+                *tests += u64::from(leaf.used.count_ones());
+                let found = leaf.test(woop, tmax);
+                let mut lanes = found.open;
+                while lanes != 0 {
+                    let i = lanes.trailing_zeros() as usize;
+                    lanes &= lanes - 1;
+                    let id = (leaf.first as usize) + i;
+                    let crossing = (found.hits & (1 << i) != 0).then(|| {
+                        let entering = woop.d.dot(leaf.outward[i]) < 0.0;
+                        let cross = Cross { t: found.t[i], entering };
+                        (leaf.material[i], cross)
+                    });
+                    visit(id, crossing)?;
+                }
+            } else if current & LEAF != 0 {
+                self.leaf_candidates(current, woop, tmax, tests, |id| visit(id, None))?;
             } else {
                 *nodes += 1;
                 let node = &self.nodes[current as usize];

@@ -211,13 +211,18 @@ impl Triangle {
     /// True when `d` goes against the triangle's outward side: its winding normal, or
     /// for a smooth triangle the side its vertex normals point to.
     pub fn faces(&self, d: Vec3A, attrs: &VertexAttributes) -> bool {
+        d.dot(self.outward(attrs)) < 0.0
+    }
+
+    /// The unit normal on the triangle's outward side ([`Triangle::faces`]).
+    pub fn outward(&self, attrs: &VertexAttributes) -> Vec3A {
         let mut ng = triangle_normal(self.p).unwrap_or(Vec3A::Z);
         if let Some([n0, n1, n2]) = self.attrs.and_then(|i| attrs.corners[i as usize].normals)
             && (n0 + n1 + n2).dot(ng) < 0.0
         {
             ng = -ng;
         }
-        d.dot(ng) < 0.0
+        ng
     }
 
     pub fn bounds(&self) -> (Vec3A, Vec3A) {
