@@ -19,7 +19,6 @@ use crate::stats::RayCounts;
 use glam::Vec3A;
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
-use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
 use obvhs::ploc::PlocBuilder;
 use obvhs::{Boundable, BvhBuildParams};
@@ -85,25 +84,6 @@ const OUTLIER_DISTANCE: f32 = 64.0;
 /// place and spills to the heap beyond it, so no depth loses nodes. (obvhs's own
 /// traversal, used before, overwrote the top of its 32-entry stack without a word.)
 pub const TRAVERSAL_STACK: u32 = 32;
-
-/// The depth of a CWBVH: inner nodes on the longest path below the root.
-pub fn depth(bvh: &CwBvh) -> u32 {
-    if bvh.nodes.is_empty() {
-        return 0;
-    }
-    let mut deepest = 0;
-    let mut stack = vec![(0u32, 0u32)];
-    while let Some((index, d)) = stack.pop() {
-        deepest = deepest.max(d);
-        let node = &bvh.nodes[index as usize];
-        for child in 0..8 {
-            if !node.is_child_empty(child) && !node.is_leaf(child) {
-                stack.push((node.child_node_index(child), d + 1));
-            }
-        }
-    }
-    deepest
-}
 
 /// The primitives in two halves, split at the median centre along the axis on which
 /// the centres spread most.
@@ -189,20 +169,11 @@ impl Accel {
             params.search_depth_threshold,
         );
         ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
-        let bvh = bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), true, false);
-        if (depth(&bvh) >= TRAVERSAL_STACK || prims.len() > wide::MAX_PRIMITIVES) && prims.len() > 1 {
-            // Too deep for obvhs's fixed traversal stack, which would silently drop
-            // nodes: split the primitives in two at the median centre along the
-            // widest axis and give each half its BVH.
-            let (left, right) = split_median(prims);
-            self.add_part(left);
-            self.add_part(right);
-            return;
-        }
+        let cwbvh = bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), true, false);
         // Lay the primitives out in leaf order so a leaf index is a primitive index.
         let first = self.prims.len();
         let mut leaf_boxes = Vec::with_capacity(prims.len());
-        for &i in &bvh.primitive_indices {
+        for &i in &cwbvh.primitive_indices {
             let (prim, object) = &prims[i as usize];
             self.prims.push(prim.clone());
             self.objects.push(*object);
@@ -215,7 +186,18 @@ impl Accel {
             Primitive::Triangle(t) => Some((t.p, t.outward(attributes), t.material)),
             _ => None,
         };
-        let bvh = WideBvh::from_cwbvh(&bvh, &leaf_boxes, &triangle);
+        let bvh = WideBvh::from_cwbvh(&cwbvh, &leaf_boxes, &triangle);
+        if (bvh.depth() >= TRAVERSAL_STACK || prims.len() > wide::MAX_PRIMITIVES) && prims.len() > 1 {
+            // A chain too deep to walk quickly (or too many primitives for a leaf
+            // reference): split the primitives in two at the median centre along the
+            // widest axis and give each half its BVH.
+            self.prims.truncate(first);
+            self.objects.truncate(first);
+            let (left, right) = split_median(prims);
+            self.add_part(left);
+            self.add_part(right);
+            return;
+        }
         self.parts.push(Part { bvh, first });
     }
 
@@ -280,10 +262,13 @@ impl Accel {
         let nray = NodeRay::new(ray.ray.o, ray.ray.d);
         let (mut nodes, mut tests) = (0u64, 0u64);
         for part in &self.parts {
-            part.bvh
-                .closest(&nray, &ray.woop, &mut tmax, (&mut nodes, &mut tests), |id, hit, tmax| {
-                    visit(part.first + id, hit, tmax)
-                });
+            part.bvh.closest(
+                &nray,
+                &ray.woop,
+                &mut tmax,
+                (&mut nodes, &mut tests),
+                |id, hit, tmax| visit(part.first + id, hit, tmax),
+            );
         }
         counts.node_visits += nodes;
         counts.prim_tests += tests;
@@ -354,9 +339,10 @@ fn split_outliers(prims: Vec<Item>) -> (Vec<Item>, Vec<Item>) {
 // The two walks. (An AVX2/FMA clone of each, picked at run time, was measured 4–9%
 // slower than this baseline code on the SPD scenes: the kernel's 4-lane code gains
 // nothing from AVX2, and the switches between AVX and SSE code cost. See
-// docs/benchmarks.md.)
+// docs/benchmarks.md.) Kept out of line so that profiles can tell traversal from
+// shading (tests/bench/breakdown.py); the call costs nothing measurable.
 
-#[inline(always)]
+#[inline(never)]
 fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<SurfaceHit> {
     let r = TestRay::new(ray);
     let mut best: Option<(usize, Hit)> = None;
@@ -379,7 +365,7 @@ fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> O
     Some(hit)
 }
 
-#[inline(always)]
+#[inline(never)]
 fn shadow(
     accel: &Accel,
     ray: &Ray,

@@ -171,7 +171,11 @@ impl TriangleLeaf {
             t: t.to_array(),
             t_scaled: t_scaled.to_array(),
             det: det.to_array(),
-            b: [(u * inv_det).to_array(), (v * inv_det).to_array(), (w * inv_det).to_array()],
+            b: [
+                (u * inv_det).to_array(),
+                (v * inv_det).to_array(),
+                (w * inv_det).to_array(),
+            ],
         }
     }
 }
@@ -241,7 +245,7 @@ impl WideNode {
         let o = ray.origin.map(Vec4::splat);
         let inv = ray.inv_d.map(Vec4::splat);
         let far_inv = ray.inv_d.map(|v| Vec4::splat(v * FAR_SCALE));
-        for half in 0..2 {
+        for (half, near) in near.iter_mut().enumerate() {
             // max and min as SSE computes them (no NaN arises: the inverse direction
             // is finite and non-zero, and an infinite origin's NaN lanes are let in,
             // which costs only a visit).
@@ -253,7 +257,7 @@ impl WideNode {
                 .min((py.1[half] - o[1]) * far_inv[1])
                 .min((pz.1[half] - o[2]) * far_inv[2])
                 .min(Vec4::splat(tmax));
-            near[half] = t_near;
+            *near = t_near;
             mask |= (t_near.cmple(t_far).bitmask()) << (half * 4);
         }
         (near, mask & self.used)
@@ -575,7 +579,10 @@ impl WideBvh {
                     let id = (leaf.first as usize) + i;
                     let crossing = (found.hits & (1 << i) != 0).then(|| {
                         let entering = woop.d.dot(leaf.outward[i]) < 0.0;
-                        let cross = Cross { t: found.t[i], entering };
+                        let cross = Cross {
+                            t: found.t[i],
+                            entering,
+                        };
                         (leaf.material[i], cross)
                     });
                     visit(id, crossing)?;
