@@ -336,11 +336,10 @@ fn split_outliers(prims: Vec<Item>) -> (Vec<Item>, Vec<Item>) {
     (core, outliers)
 }
 
-// The two walks. (An AVX2/FMA clone of each, picked at run time, was measured 4–9%
-// slower than this baseline code on the SPD scenes: the kernel's 4-lane code gains
-// nothing from AVX2, and the switches between AVX and SSE code cost. See
-// docs/benchmarks.md.) Kept out of line so that profiles can tell traversal from
-// shading (tests/bench/breakdown.py); the call costs nothing measurable.
+// The two walks, kept out of line so that profiles can tell traversal from shading
+// (tests/bench/breakdown.py); the call costs nothing measurable. (An AVX2/FMA clone
+// of each, picked at run time, was measured 4–9% slower than this baseline code on
+// the SPD scenes; see docs/benchmarks.md.)
 
 #[inline(never)]
 fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<SurfaceHit> {

@@ -9,9 +9,8 @@
 //!   box needs unpacking on every visit.
 //! - **One 8-wide test per node.** The six planes of the eight children are stored as
 //!   lanes (`lo[axis]`, `hi[axis]`, two `Vec4`s of four children each), and the slab
-//!   test runs over all eight children at once, with no unpacking and no shuffles:
-//!   SSE on baseline x86-64, and its VEX form in the clone that runs on CPUs with
-//!   AVX2 ([`super`] picks the clone at run time).
+//!   test runs over all eight children at once, with no unpacking and no shuffles,
+//!   in SSE on baseline x86-64.
 //! - **Near to far.** A closest-hit walk visits the children it enters in order of
 //!   entry distance and skips, when it pops one, any child entered beyond the nearest
 //!   hit found so far. A shadow walk needs no order and stops at the first crossing
@@ -227,9 +226,8 @@ const FAR_SCALE: f32 = 1.0 + 2.0 * gamma(3);
 
 impl WideNode {
     /// The entry distance of each child, and the mask of the children the ray enters
-    /// in [0, tmax]. Two halves of four lanes, in glam's `Vec4` (SSE, or its VEX
-    /// form in the AVX2 clone): the compiler's own vectorising of an 8-lane loop
-    /// shuffled more than it computed.
+    /// in [0, tmax]. Two halves of four lanes, in glam's `Vec4` (SSE): the
+    /// compiler's own vectorising of an 8-lane loop shuffled more than it computed.
     #[inline(always)]
     fn intersect(&self, ray: &NodeRay, tmax: f32) -> ([Vec4; 2], u32) {
         let mut near = [Vec4::ZERO; 2];

@@ -499,22 +499,6 @@ impl<'a> Integrator<'a> {
         media: Media,
         cx: &mut Cx,
     ) -> R {
-        shade(self, ray, hit, side, depth, beta, media, cx)
-    }
-
-    /// [`Integrator::shade`]'s body, inlined into both of its compiled versions.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn shade_here<R: Radiance>(
-        &self,
-        ray: &Ray,
-        hit: &SurfaceHit,
-        side: Side,
-        depth: u32,
-        beta: &SampledSpectrum,
-        media: Media,
-        cx: &mut Cx,
-    ) -> R {
         let wl = cx.wl;
         let m = &self.scene.materials[hit.material as usize];
         let mt = &self.materials[hit.material as usize];
@@ -741,25 +725,4 @@ fn inside_length(crossings: impl Iterator<Item = Cross>, tmax: f32) -> f32 {
         length += tmax - prev;
     }
     length
-}
-
-/// The shading of one hit, compiled twice: for baseline x86-64 (SSE2) and for CPUs
-/// with AVX2 and FMA, picked at run time by CPU detection (multiversion). Its
-/// spectral arithmetic, 32 lanes per operation, runs 8 lanes per instruction in the
-/// second. Neither uses fused multiply-adds (Rust never contracts `a * b + c`), so
-/// both give the same bits; the `portable` feature builds only the first, to check
-/// that (tests/bench/isa_paths.sh).
-#[allow(clippy::too_many_arguments)]
-#[cfg_attr(not(feature = "portable"), multiversion::multiversion(targets("x86_64+avx2+fma")))]
-fn shade<R: Radiance>(
-    integrator: &Integrator,
-    ray: &Ray,
-    hit: &SurfaceHit,
-    side: Side,
-    depth: u32,
-    beta: &SampledSpectrum,
-    media: Media,
-    cx: &mut Cx,
-) -> R {
-    integrator.shade_here(ray, hit, side, depth, beta, media, cx)
 }

@@ -6,10 +6,9 @@ Usage: python3 tests/bench/breakdown.py [--spd DIR] [--out docs/breakdown.md]
 Renders each SPD scene in --spd mode under `perf record` (installing the Debian
 package `linux-perf` when perf is missing) and sorts the samples of the render's
 worker threads by function:
-- BVH traversal: the two walks in `snell::accel` (`closest_hit` and `shadow`, each
-  in its baseline and AVX2 clone, with the kernel of `accel/wide.rs` inlined in
-  them, the 4-wide triangle-leaf test included) and any of `accel::wide` left out of
-  line;
+- BVH traversal: the two walks in `snell::accel` (`closest_hit` and `shadow`, with
+  the kernel of `accel/wide.rs` inlined in them, the 4-wide triangle-leaf test
+  included) and any of `accel::wide` left out of line;
 - primitive tests: `Primitive::intersect` and `Primitive::crossings` (the dispatch),
   `Sphere::crossings`, `Cone::crossings`, `Triangle::intersect` and its f64 fallback
   (kept out of line for this, at no measurable cost);
