@@ -289,6 +289,8 @@ fn render_film_banded(
     for band in rows.chunks(band) {
         let done: Vec<(Accum, Tally)> = band
             .par_iter()
+            // One row per job (ROW_JOBS).
+            .with_max_len(1)
             .map(|&y| {
                 let mut acc = spec.row_accum(y);
                 let mut tally = Tally::default();
@@ -326,6 +328,12 @@ fn render_film_banded(
     Some(total.into_rendered(film, &integrator, spectral_time, start))
 }
 
+// ROW_JOBS: rows are handed to the threads one at a time. Left to itself, rayon
+// splits a range into a few chunks per thread and splits a chunk further only when
+// another thread steals it, so one thread could be left with the last, costliest
+// chunk of rows (glass near the top of mount) while the other idled: two threads
+// gave 1.4-1.8x one. A row is thousands of rays, so a job per row costs nothing.
+
 /// The SPD's sampling: one eye ray through every pixel corner, (w+1)×(h+1) in all,
 /// and each pixel the mean of its four corners. `on_row` is called per corner row.
 fn render_corners(
@@ -346,6 +354,8 @@ fn render_corners(
     type CornerRow = (Vec<([f64; 3], bool)>, Tally);
     let rows: Vec<CornerRow> = (0..ch)
         .into_par_iter()
+        // One row per job (ROW_JOBS).
+        .with_max_len(1)
         .map(|y| {
             let mut tally = Tally::default();
             let corners = (0..cw)
