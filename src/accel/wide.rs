@@ -104,15 +104,11 @@ impl TriangleLeaf {
     /// The rest go to the scalar test, which decides them exactly as it always has:
     /// the f64 recomputation of zero edge functions, the undecided distances, the
     /// non-finite cases.
-    #[inline(always)]
-    fn candidates(&self, r: &WoopRay, tmax: f32) -> u32 {
-        self.test(r, tmax).open
-    }
-
-    /// [`TriangleLeaf::candidates`], and of those the lanes whose hit is decided
-    /// here as the scalar test decides it (all three edge functions non-zero of one
-    /// sign, every value finite, the distance beyond its error bound), with that
-    /// hit's distance and barycentrics, the same bits as the scalar test's.
+    ///
+    /// Of the lanes kept, those whose hit is decided here as the scalar test decides
+    /// it (all three edge functions non-zero of one sign, every value finite, the
+    /// distance beyond its error bound) come with that hit's distance and
+    /// barycentrics, the same bits as the scalar test's.
     #[inline(always)]
     fn test(&self, r: &WoopRay, tmax: f32) -> LeafTest {
         let [kx, ky, kz] = r.k;
@@ -435,32 +431,18 @@ impl WideBvh {
         LEAF | TRIANGLES | (self.triangles.len() - 1) as u32
     }
 
-    /// Hand the primitives of the leaf `reference` that the ray may cross to `visit`,
-    /// counting every primitive of the leaf in `tests`.
+    /// Hand every primitive of the plain leaf `reference` (not a [`TriangleLeaf`])
+    /// to `visit`, counting them in `tests`.
     #[inline(always)]
-    fn leaf_candidates(
-        &self,
+    fn leaf_primitives(
         reference: u32,
-        woop: &WoopRay,
-        tmax: f32,
         tests: &mut u64,
         mut visit: impl FnMut(usize) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        if reference & TRIANGLES != 0 {
-            let leaf = &self.triangles[(reference & INDEX) as usize];
-            *tests += u64::from(leaf.used.count_ones());
-            let mut lanes = leaf.candidates(woop, tmax);
-            while lanes != 0 {
-                let i = lanes.trailing_zeros();
-                lanes &= lanes - 1;
-                visit((leaf.first + i) as usize)?;
-            }
-        } else {
-            let (first, count) = (((reference & !LEAF) >> 2) as usize, (reference & 3) as usize);
-            *tests += count as u64;
-            for id in first..first + count {
-                visit(id)?;
-            }
+        let (first, count) = (((reference & !LEAF) >> 2) as usize, (reference & 3) as usize);
+        *tests += count as u64;
+        for id in first..first + count {
+            visit(id)?;
         }
         ControlFlow::Continue(())
     }
@@ -513,7 +495,7 @@ impl WideBvh {
                     visit(id, Some(hit), tmax);
                 }
             } else if current & LEAF != 0 {
-                let _ = self.leaf_candidates(current, woop, *tmax, tests, |id| {
+                let _ = Self::leaf_primitives(current, tests, |id| {
                     visit(id, None, tmax);
                     ControlFlow::Continue(())
                 });
@@ -586,7 +568,7 @@ impl WideBvh {
                     visit(id, crossing)?;
                 }
             } else if current & LEAF != 0 {
-                self.leaf_candidates(current, woop, tmax, tests, |id| visit(id, None))?;
+                Self::leaf_primitives(current, tests, |id| visit(id, None))?;
             } else {
                 *nodes += 1;
                 let node = &self.nodes[current as usize];
