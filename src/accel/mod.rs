@@ -80,9 +80,9 @@ const OUTLIER_DISTANCE: f32 = 64.0;
 
 /// The deepest tree kept whole: [`Accel::build`] splits a deeper one (a chain that
 /// PLOC makes of nested or coincident boxes) in two at the median, since each ray
-/// would visit much of the chain. The kernel's stack holds a tree of this depth in
-/// place and spills to the heap beyond it, so no depth loses nodes. (obvhs's own
-/// traversal, used before, overwrote the top of its 32-entry stack without a word.)
+/// would visit much of the chain. The kernel's stack grows as it needs to, so no
+/// depth loses nodes. (obvhs's own traversal, used before, overwrote the top of its
+/// 32-entry stack without a word.)
 pub const TRAVERSAL_STACK: u32 = 32;
 
 /// The primitives in two halves, split at the median centre along the axis on which
@@ -142,6 +142,13 @@ impl Accel {
 
     /// A BVH over `prims`, appended.
     fn add_part(&mut self, prims: Vec<Item>) {
+        if prims.len() > wide::MAX_PRIMITIVES {
+            // Too many for a leaf reference: halve before building.
+            let (left, right) = split_median(prims);
+            self.add_part(left);
+            self.add_part(right);
+            return;
+        }
         let boxes: Vec<PaddedBox> = prims
             .iter()
             .enumerate()
@@ -187,10 +194,9 @@ impl Accel {
             _ => None,
         };
         let bvh = WideBvh::from_cwbvh(&cwbvh, &leaf_boxes, &triangle);
-        if (bvh.depth() >= TRAVERSAL_STACK || prims.len() > wide::MAX_PRIMITIVES) && prims.len() > 1 {
-            // A chain too deep to walk quickly (or too many primitives for a leaf
-            // reference): split the primitives in two at the median centre along the
-            // widest axis and give each half its BVH.
+        if bvh.depth() >= TRAVERSAL_STACK && prims.len() > 1 {
+            // A chain too deep to walk quickly: split the primitives in two at the
+            // median centre along the widest axis and give each half its BVH.
             self.prims.truncate(first);
             self.objects.truncate(first);
             let (left, right) = split_median(prims);
