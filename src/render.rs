@@ -173,9 +173,9 @@ impl<'a> SampleMaker<'a> {
         }
     }
 
-    /// Sample `s` of pixel (x, y) into `out`; false (and counted) when its radiance
-    /// is not finite.
-    fn sample(&self, x: u32, y: u32, s: u32, tally: &mut Tally, out: &mut FilmSample) -> bool {
+    /// Sample `s` of pixel (x, y) into `out`, its spectra `N` lanes wide; false (and
+    /// counted) when its radiance is not finite.
+    fn sample<const N: usize>(&self, x: u32, y: u32, s: u32, tally: &mut Tally, out: &mut FilmSample) -> bool {
         let settings = self.settings;
         let (nx, ny) = self.strata;
         let pixel = y as u64 * settings.width as u64 + x as u64;
@@ -193,7 +193,7 @@ impl<'a> SampleMaker<'a> {
             index: s,
             count: settings.spp,
         };
-        let (xyz, sample) = trace_sample(
+        let (xyz, sample) = trace_sample::<N>(
             self.integrator,
             &ray,
             wl,
@@ -215,7 +215,7 @@ impl<'a> SampleMaker<'a> {
 /// sample. With a transparent background a ray that misses adds no colour.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn trace_sample(
+fn trace_sample<const N: usize>(
     integrator: &Integrator,
     ray: &crate::geometry::Ray,
     wl: &crate::spectrum::Wavelengths,
@@ -224,13 +224,64 @@ fn trace_sample(
     transparent_background: bool,
     tally: &mut Tally,
     at: (u32, u32, u32),
-) -> (Option<[f64; 3]>, CameraSample) {
-    let mut sample = integrator.pixel_sample(ray, wl, rng, pixel, &mut tally.counts);
+) -> (Option<[f64; 3]>, CameraSample<N>) {
+    let mut sample = integrator.pixel_sample_in::<N>(ray, wl, rng, pixel, &mut tally.counts);
     if transparent_background && sample.first.is_none() {
         sample.l = SampledSpectrum::ZERO;
     }
     let xyz = wl.to_xyz(&sample.l);
     (tally.finite(&xyz, at).then_some(xyz), sample)
+}
+
+/// `$body` with the const `$n` set to `$lanes`, a width of
+/// [`crate::spectrum::LANE_WIDTHS`]: the one place a render's lane width, a run-time
+/// value, picks the shading code compiled for it.
+macro_rules! at_lane_width {
+    ($lanes:expr, $n:ident => $body:expr) => {
+        match $lanes {
+            4 => {
+                const $n: usize = 4;
+                $body
+            }
+            8 => {
+                const $n: usize = 8;
+                $body
+            }
+            16 => {
+                const $n: usize = 16;
+                $body
+            }
+            _ => {
+                const $n: usize = crate::spectrum::MAX_WAVELENGTHS;
+                $body
+            }
+        }
+    };
+}
+
+/// One row of the film's samples, in spectra `N` lanes wide, stopping early if
+/// `stop` turns true.
+fn film_row<const N: usize>(
+    maker: &SampleMaker,
+    y: u32,
+    columns: std::ops::Range<u32>,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> (Accum, Tally) {
+    let spec = maker.spec;
+    let mut acc = spec.row_accum(y);
+    let mut tally = Tally::default();
+    let mut sample = spec.empty_sample();
+    for x in columns {
+        if stop() {
+            break;
+        }
+        for s in 0..maker.settings.spp {
+            if maker.sample::<N>(x, y, s, &mut tally, &mut sample) {
+                spec.add(&mut acc, &sample);
+            }
+        }
+    }
+    (acc, tally)
 }
 
 /// Rows traced in parallel before their buffers are added into the film: enough to
@@ -292,21 +343,9 @@ fn render_film_banded(
             // One row per job (ROW_JOBS).
             .with_max_len(1)
             .map(|&y| {
-                let mut acc = spec.row_accum(y);
-                let mut tally = Tally::default();
-                let mut sample = spec.empty_sample();
-                for x in columns.clone() {
-                    if stop() {
-                        break;
-                    }
-                    for s in 0..settings.spp {
-                        if maker.sample(x, y, s, &mut tally, &mut sample) {
-                            spec.add(&mut acc, &sample);
-                        }
-                    }
-                }
+                let row = at_lane_width!(integrator.lanes(), N => film_row::<N>(&maker, y, columns.clone(), stop));
                 on_row();
-                (acc, tally)
+                row
             })
             .collect();
         for (acc, tally) in &done {
@@ -366,9 +405,12 @@ fn render_corners(
                     let wl = wavelengths.sample(rng.uniform());
                     let ray = camera.ray(x as f32, y as f32);
                     // A corner whose radiance is not finite counts as black.
-                    let (xyz, sample) =
-                        trace_sample(&integrator, &ray, wl, &mut rng, None, false, &mut tally, (x, y, 0));
-                    (xyz.unwrap_or([0.0; 3]), sample.first.is_some())
+                    let (xyz, first) = at_lane_width!(integrator.lanes(), N => {
+                        let (xyz, sample) =
+                            trace_sample::<N>(&integrator, &ray, wl, &mut rng, None, false, &mut tally, (x, y, 0));
+                        (xyz, sample.first.is_some())
+                    });
+                    (xyz.unwrap_or([0.0; 3]), first)
                 })
                 .collect();
             on_row();
@@ -420,7 +462,7 @@ pub fn row_costs(scene: &Scene, settings: &RenderSettings) -> Vec<u64> {
             let mut sample = spec.empty_sample();
             for x in 0..settings.width {
                 for s in 0..settings.spp {
-                    maker.sample(x, y, s, &mut tally, &mut sample);
+                    at_lane_width!(integrator.lanes(), N => maker.sample::<N>(x, y, s, &mut tally, &mut sample));
                 }
             }
             let c = tally.counts;

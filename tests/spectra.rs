@@ -23,7 +23,7 @@ fn xyz_1nm(s: &Spectrum) -> [f64; 3] {
 fn a_constant_spectrum_of_one_has_y_of_one() {
     assert!((Spectrum::Constant(1.0).luminance() - 1.0).abs() < 1e-12);
     // Quadrature: exactly, for every packet size.
-    let one = SampledSpectrum::splat(1.0);
+    let one: SampledSpectrum = SampledSpectrum::splat(1.0);
     for n in [1, 3, 8, 16, 32] {
         let sampler = WavelengthSampler::new(WavelengthSampling::Quadrature, n, None);
         let wl = sampler.sample(0.5);

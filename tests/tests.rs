@@ -10,6 +10,7 @@ mod docs; // every TOML snippet in docs/scene-format.md parses
 mod farm; // tile plans; renders on a private single-node Slurm merged bit-identical, a cancelled tile resumed, a broken tile refused
 mod fuzz_replay; // every fuzz corpus input and past crash through snell::fuzzing, no panic
 mod kernel; // the BVH kernel against a brute-force f64 reference at scales 1e-6 to 1e9, any hits, degenerate rays
+mod lanes; // 4, 8 and 16 lanes give the 32-lane bits: every example scene, both modes, every dispersion strategy
 mod nff; // NFF entities and errors, cones, concave polygons, exact SPD statistics, the SPD scenes
 mod optics;
 mod passes; // data passes against analytic spheres, Cryptomatte coverage, crops that merge bit-identical, bad merges, checkpoints

@@ -400,7 +400,15 @@ impl FilmSpec {
     }
 
     /// Set `out` to one sample's values: what `add` splats.
-    pub fn fill(&self, out: &mut FilmSample, fx: f64, fy: f64, wl: &Wavelengths, xyz: [f64; 3], s: &CameraSample) {
+    pub fn fill<const N: usize>(
+        &self,
+        out: &mut FilmSample,
+        fx: f64,
+        fy: f64,
+        wl: &Wavelengths,
+        xyz: [f64; 3],
+        s: &CameraSample<N>,
+    ) {
         let o = self.offsets();
         let values = &mut out.values;
         if o.len > BASE {
@@ -427,7 +435,7 @@ impl FilmSpec {
             values[at..at + 3].copy_from_slice(&v.refract);
         }
         if let (Some(at), Some(bins)) = (o.spectral, &self.layers.spectral) {
-            for i in 0..wl.n {
+            for i in 0..wl.n.min(N) {
                 let b = bins.of(wl.lambda[i]);
                 values[at + b] += wl.lane_weight[i] as f64 * s.l.0[i] as f64 / bins.width_nm;
             }

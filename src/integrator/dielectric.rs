@@ -8,22 +8,28 @@ use crate::media::Media;
 use crate::optics::{cos_transmitted, fresnel_dielectric, refract_shaded};
 use crate::options::Dispersion;
 use crate::options::ShadingMode;
-use crate::spectrum::{MAX_WAVELENGTHS, SampledSpectrum, Wavelengths};
+use crate::spectrum::{SampledSpectrum, Wavelengths};
 use glam::Vec3A;
 
 /// What a ray meets at a surface, as a medium boundary.
-pub(super) enum Side {
+pub(super) enum Side<const N: usize> {
     /// An opaque surface: no medium behind it.
     Opaque,
     /// A surface of a medium nested in one of higher priority: no optical interface;
     /// the ray goes straight on, into these media.
     Nested(Media),
-    Interface(Interface),
+    Interface(Interface<N>),
 }
 
 impl Integrator<'_> {
     /// The media on the two sides of `hit`'s surface for a ray in `media`.
-    pub(super) fn interface(&self, hit: &SurfaceHit, front: bool, media: Media, wl: &Wavelengths) -> Side {
+    pub(super) fn interface<const N: usize>(
+        &self,
+        hit: &SurfaceHit,
+        front: bool,
+        media: Media,
+        wl: &Wavelengths,
+    ) -> Side<N> {
         if self.materials[hit.material as usize].transmission.is_zero() {
             return Side::Opaque;
         }
@@ -61,13 +67,13 @@ impl Integrator<'_> {
 
     /// The weights of the reflected and refracted rays: K_S and K_T (classic), or for a
     /// transmissive material in physical mode Fresnel's F and (1 − F)·K_T per wavelength.
-    pub(super) fn weights(
+    pub(super) fn weights<const N: usize>(
         &self,
-        at: &Local,
-        interface: Option<&Interface>,
+        at: &Local<N>,
+        interface: Option<&Interface<N>>,
         mt: &MaterialTables,
         wl: &Wavelengths,
-    ) -> (SampledSpectrum, SampledSpectrum) {
+    ) -> (SampledSpectrum<N>, SampledSpectrum<N>) {
         let k_t = match interface {
             None => SampledSpectrum::ZERO,
             Some(_) => at.tinted(Slot::Transmission, mt.transmission.get(wl)),
@@ -104,15 +110,15 @@ impl Integrator<'_> {
     /// K_T I_T: one refracted ray for a constant index or a single wavelength; at a
     /// dispersive interface, as the dispersion strategy says (docs/dispersion.md).
     #[allow(clippy::too_many_arguments)]
-    pub(super) fn refracted(
+    pub(super) fn refracted<const N: usize>(
         &self,
-        at: &Local,
-        interface: &Interface,
-        k_t: &SampledSpectrum,
+        at: &Local<N>,
+        interface: &Interface<N>,
+        k_t: &SampledSpectrum<N>,
         depth: u32,
-        beta: &SampledSpectrum,
+        beta: &SampledSpectrum<N>,
         cx: &mut Cx,
-    ) -> SampledSpectrum {
+    ) -> SampledSpectrum<N> {
         let beta_t = *beta * *k_t;
         if !self.worth_tracing(&beta_t) {
             return SampledSpectrum::ZERO;
@@ -133,19 +139,19 @@ impl Integrator<'_> {
     /// stays as small as if this did not exist.
     #[inline(never)]
     #[allow(clippy::too_many_arguments)]
-    fn dispersed(
+    fn dispersed<const N: usize>(
         &self,
-        at: &Local,
-        interface: &Interface,
-        k_t: &SampledSpectrum,
+        at: &Local<N>,
+        interface: &Interface<N>,
+        k_t: &SampledSpectrum<N>,
         depth: u32,
-        beta_t: &SampledSpectrum,
+        beta_t: &SampledSpectrum<N>,
         cx: &mut Cx,
-    ) -> SampledSpectrum {
+    ) -> SampledSpectrum<N> {
         let wl = cx.wl;
         let beta_t = *beta_t;
         // Each wavelength's direction; None under total internal reflection.
-        let mut dirs = [None; MAX_WAVELENGTHS];
+        let mut dirs = [None; N];
         for (i, d) in dirs.iter_mut().enumerate().take(wl.n) {
             if beta_t.0[i] != 0.0 {
                 *d = refract_shaded(at.d, at.ns, at.ng, interface.eta.0[i]);
@@ -181,7 +187,7 @@ impl Integrator<'_> {
             }
             Dispersion::Adaptive => {
                 // The wavelengths still carrying light: not zero, not totally reflected.
-                let mut live = [0usize; MAX_WAVELENGTHS];
+                let mut live = [0usize; N];
                 let mut m = 0;
                 for (i, d) in dirs.iter().enumerate().take(wl.n) {
                     if d.is_some() && beta_t.0[i] != 0.0 {
@@ -233,15 +239,15 @@ impl Integrator<'_> {
 
     /// One refracted ray into the medium on the far side of `interface`.
     #[allow(clippy::too_many_arguments)]
-    fn refracted_ray(
+    fn refracted_ray<const N: usize>(
         &self,
-        at: &Local,
-        interface: &Interface,
+        at: &Local<N>,
+        interface: &Interface<N>,
         dir: Vec3A,
         depth: u32,
-        beta: &SampledSpectrum,
+        beta: &SampledSpectrum<N>,
         cx: &mut Cx,
-    ) -> SampledSpectrum {
+    ) -> SampledSpectrum<N> {
         let origin = spawn_origin(at.hit.p, at.hit.p_error, at.ng, dir);
         cx.counts.refraction += 1;
         self.trace(&Ray::new(origin, dir), depth + 1, beta, interface.media, cx)
@@ -250,8 +256,8 @@ impl Integrator<'_> {
 
 /// The two sides of a transmissive surface: η = η_i / η_t per wavelength, whether
 /// it varies with wavelength, and the media on the far side.
-pub(super) struct Interface {
-    eta: SampledSpectrum,
+pub(super) struct Interface<const N: usize> {
+    eta: SampledSpectrum<N>,
     dispersive: bool,
     media: Media,
 }

@@ -22,7 +22,8 @@ use crate::sampler::SampleRng;
 use crate::scene::{Incident, Material, Scene};
 use crate::settings::RenderSettings;
 use crate::spectrum::{
-    Emitters, SampledSpectrum, Spectrum, Tabulated, TabulatedIor, WavelengthSampler, WavelengthSampling, Wavelengths,
+    Emitters, MAX_WAVELENGTHS, SampledSpectrum, Spectrum, Tabulated, TabulatedIor, WavelengthSampler,
+    WavelengthSampling, Wavelengths,
 };
 pub use crate::stats::RayCounts;
 use dielectric::Side;
@@ -119,7 +120,7 @@ struct LightTables {
 }
 
 /// A textured surface's texel spectra at one hit, for K_A, K_D, K_S and K_T.
-type Tints = [Option<SampledSpectrum>; 4];
+type Tints<const N: usize> = [Option<SampledSpectrum<N>>; 4];
 
 /// Which reflectance a texture multiplies.
 #[derive(Clone, Copy)]
@@ -131,20 +132,20 @@ enum Slot {
 }
 
 /// The geometry of one shading point, normals turned toward the incoming ray.
-struct Local<'h> {
+struct Local<'h, const N: usize> {
     hit: &'h SurfaceHit,
     /// Incoming direction.
     d: Vec3A,
     ng: Vec3A,
     ns: Vec3A,
     /// The texel spectra here, when the material is textured.
-    tints: Option<&'h Tints>,
+    tints: Option<&'h Tints<N>>,
 }
 
-impl Local<'_> {
+impl<const N: usize> Local<'_, N> {
     /// A reflectance times its texture's texel here, if it has one.
     #[inline(always)]
-    fn tinted(&self, slot: Slot, s: SampledSpectrum) -> SampledSpectrum {
+    fn tinted(&self, slot: Slot, s: SampledSpectrum<N>) -> SampledSpectrum<N> {
         match self.tints.and_then(|t| t[slot as usize].as_ref()) {
             None => s,
             Some(t) => s * *t,
@@ -154,23 +155,23 @@ impl Local<'_> {
 
 /// One shading point's radiance in the parts the film can keep apart.
 #[derive(Clone, Copy, Debug)]
-struct Terms {
+struct Terms<const N: usize> {
     /// Emission, ambient and direct light.
-    local: SampledSpectrum,
+    local: SampledSpectrum<N>,
     /// K_S I_R.
-    reflect: SampledSpectrum,
+    reflect: SampledSpectrum<N>,
     /// K_T I_T.
-    refract: SampledSpectrum,
+    refract: SampledSpectrum<N>,
     /// Whether each child was cast (the sum adds exactly the terms the recursion adds).
     has_reflect: bool,
     has_refract: bool,
 }
 
-impl Terms {
+impl<const N: usize> Terms<N> {
     /// The radiance: local + K_S I_R + K_T I_T, added in the order the recursion
     /// adds them ([`Radiance`] for a spectrum), so the beauty keeps its bits.
     #[inline]
-    fn total(&self) -> SampledSpectrum {
+    fn total(&self) -> SampledSpectrum<N> {
         let mut l = self.local;
         if self.has_reflect {
             l += self.reflect;
@@ -185,30 +186,30 @@ impl Terms {
 /// What `shade` builds: a plain sum inside the recursion, or the terms kept
 /// apart at the camera's first hit. One shading function serves both, compiled once
 /// for each, so the recursion pays nothing for the passes.
-trait Radiance {
-    fn local(l: SampledSpectrum) -> Self;
-    fn reflect(&mut self, v: SampledSpectrum);
-    fn refract(&mut self, v: SampledSpectrum);
+trait Radiance<const N: usize> {
+    fn local(l: SampledSpectrum<N>) -> Self;
+    fn reflect(&mut self, v: SampledSpectrum<N>);
+    fn refract(&mut self, v: SampledSpectrum<N>);
 }
 
-impl Radiance for SampledSpectrum {
+impl<const N: usize> Radiance<N> for SampledSpectrum<N> {
     #[inline(always)]
-    fn local(l: SampledSpectrum) -> Self {
+    fn local(l: SampledSpectrum<N>) -> Self {
         l
     }
     #[inline(always)]
-    fn reflect(&mut self, v: SampledSpectrum) {
+    fn reflect(&mut self, v: SampledSpectrum<N>) {
         *self += v;
     }
     #[inline(always)]
-    fn refract(&mut self, v: SampledSpectrum) {
+    fn refract(&mut self, v: SampledSpectrum<N>) {
         *self += v;
     }
 }
 
-impl Radiance for Terms {
+impl<const N: usize> Radiance<N> for Terms<N> {
     #[inline(always)]
-    fn local(l: SampledSpectrum) -> Self {
+    fn local(l: SampledSpectrum<N>) -> Self {
         Terms {
             local: l,
             reflect: SampledSpectrum::ZERO,
@@ -218,12 +219,12 @@ impl Radiance for Terms {
         }
     }
     #[inline(always)]
-    fn reflect(&mut self, v: SampledSpectrum) {
+    fn reflect(&mut self, v: SampledSpectrum<N>) {
         self.reflect = v;
         self.has_reflect = true;
     }
     #[inline(always)]
-    fn refract(&mut self, v: SampledSpectrum) {
+    fn refract(&mut self, v: SampledSpectrum<N>) {
         self.refract = v;
         self.has_refract = true;
     }
@@ -231,9 +232,9 @@ impl Radiance for Terms {
 
 /// What one camera ray brings the film (pbrt-v4's `AddSample` inputs).
 #[derive(Clone, Copy, Debug)]
-pub struct CameraSample {
+pub struct CameraSample<const N: usize = MAX_WAVELENGTHS> {
     /// Spectral radiance over the packet's lanes.
-    pub l: SampledSpectrum,
+    pub l: SampledSpectrum<N>,
     /// The first surface hit; None when the ray saw the background.
     pub first: Option<VisibleSurface>,
 }
@@ -336,6 +337,12 @@ impl<'a> Integrator<'a> {
         &self.sampler
     }
 
+    /// The lane width this render's spectra are carried in: the narrowest that holds
+    /// its packets, so that 8 wavelengths cost a quarter of 32 in the shading.
+    pub fn lanes(&self) -> usize {
+        self.sampler.lanes()
+    }
+
     /// Radiance along a camera ray, and whether it hit a surface (area lights drawn
     /// from a fixed stream: for tests and tools that trace single rays).
     pub fn camera_ray(&self, ray: &Ray, wl: &Wavelengths, counts: &mut RayCounts) -> (SampledSpectrum, bool) {
@@ -367,6 +374,20 @@ impl<'a> Integrator<'a> {
         pixel: Option<PixelSample>,
         counts: &mut RayCounts,
     ) -> CameraSample {
+        self.pixel_sample_in::<MAX_WAVELENGTHS>(ray, wl, rng, pixel, counts)
+    }
+
+    /// [`Integrator::pixel_sample`] with spectra `N` lanes wide. Any width that holds
+    /// the packet gives the same radiance on its lanes, to the bit; renders use
+    /// [`Integrator::lanes`], the narrowest.
+    pub fn pixel_sample_in<const N: usize>(
+        &self,
+        ray: &Ray,
+        wl: &Wavelengths,
+        rng: &mut SampleRng,
+        pixel: Option<PixelSample>,
+        counts: &mut RayCounts,
+    ) -> CameraSample<N> {
         let cx = &mut Cx { wl, counts, rng, pixel };
         cx.counts.camera += 1;
         let beta = SampledSpectrum::from_fn(|i| if i < wl.n { 1.0 } else { 0.0 });
@@ -381,11 +402,11 @@ impl<'a> Integrator<'a> {
                 let side = self.interface(&hit, ray.d.dot(hit.ng) < 0.0, Media::AIR, wl);
                 // The terms are kept apart only when a pass needs them.
                 let (l, reflect, refract) = if self.keep_terms {
-                    let terms: Terms = self.shade(ray, &hit, side, 1, &beta, Media::AIR, cx);
+                    let terms: Terms<N> = self.shade(ray, &hit, side, 1, &beta, Media::AIR, cx);
                     (terms.total(), wl.to_xyz(&terms.reflect), wl.to_xyz(&terms.refract))
                 } else {
                     (
-                        self.shade::<SampledSpectrum>(ray, &hit, side, 1, &beta, Media::AIR, cx),
+                        self.shade::<N, SampledSpectrum<N>>(ray, &hit, side, 1, &beta, Media::AIR, cx),
                         [0.0; 3],
                         [0.0; 3],
                     )
@@ -416,13 +437,20 @@ impl<'a> Integrator<'a> {
     /// in a loop (not a recursion, so a thousand nested shells take no stack), and
     /// they do not count against the depth.
     #[allow(clippy::too_many_arguments)]
-    fn trace(&self, ray: &Ray, depth: u32, beta: &SampledSpectrum, media: Media, cx: &mut Cx) -> SampledSpectrum {
+    fn trace<const N: usize>(
+        &self,
+        ray: &Ray,
+        depth: u32,
+        beta: &SampledSpectrum<N>,
+        media: Media,
+        cx: &mut Cx,
+    ) -> SampledSpectrum<N> {
         let wl = cx.wl;
         if (self.stop)() {
             return SampledSpectrum::ZERO;
         }
         let (mut ray, mut media) = (*ray, media);
-        let mut att: Option<SampledSpectrum> = None;
+        let mut att: Option<SampledSpectrum<N>> = None;
         for _ in 0..MAX_CROSSINGS {
             let hit = self.scene.accel.closest_hit_counted(&ray, f32::INFINITY, cx.counts);
             let absorbing = media
@@ -450,8 +478,10 @@ impl<'a> Integrator<'a> {
                 }
                 side => {
                     return match att {
-                        None => self.shade::<SampledSpectrum>(&ray, &hit, side, depth, beta, media, cx),
-                        Some(a) => a * self.shade::<SampledSpectrum>(&ray, &hit, side, depth, &(*beta * a), media, cx),
+                        None => self.shade::<N, SampledSpectrum<N>>(&ray, &hit, side, depth, beta, media, cx),
+                        Some(a) => {
+                            a * self.shade::<N, SampledSpectrum<N>>(&ray, &hit, side, depth, &(*beta * a), media, cx)
+                        }
                     };
                 }
             }
@@ -462,7 +492,7 @@ impl<'a> Integrator<'a> {
     /// The texel spectra of a textured material at `uv`: each texel's RGB upsampled as
     /// an RGB reflectance is, from the basis spectra tabulated for this packet.
     #[inline(never)]
-    fn tints(&self, mt: &MaterialTables, uv: glam::Vec2, wl: &Wavelengths) -> Tints {
+    fn tints<const N: usize>(&self, mt: &MaterialTables, uv: glam::Vec2, wl: &Wavelengths) -> Tints<N> {
         mt.textures.each_ref().map(|t| {
             let rgb = t.as_ref()?.rgb(uv);
             if rgb[0] == rgb[1] && rgb[1] == rgb[2] {
@@ -470,7 +500,11 @@ impl<'a> Integrator<'a> {
                 return Some(SampledSpectrum::splat(rgb[0].clamp(0.0, 1.0)));
             }
             let [w0, w1, w2] = crate::spectrum::rgb_basis_weights(rgb);
-            let (b0, b1, b2) = (self.basis[0].get(wl), self.basis[1].get(wl), self.basis[2].get(wl));
+            let (b0, b1, b2) = (
+                self.basis[0].get::<N>(wl),
+                self.basis[1].get::<N>(wl),
+                self.basis[2].get::<N>(wl),
+            );
             Some(SampledSpectrum::from_fn(|i| {
                 (w0 * b0.0[i] + w1 * b1.0[i] + w2 * b2.0[i]).clamp(0.0, 1.0)
             }))
@@ -479,7 +513,7 @@ impl<'a> Integrator<'a> {
 
     /// A child whose throughput is below the cutoff at every wavelength is not cast.
     #[inline]
-    fn worth_tracing(&self, beta: &SampledSpectrum) -> bool {
+    fn worth_tracing<const N: usize>(&self, beta: &SampledSpectrum<N>) -> bool {
         let m = beta.max();
         m > 0.0 && m >= self.cutoff
     }
@@ -489,13 +523,13 @@ impl<'a> Integrator<'a> {
     /// ambient and direct light, then K_S I_R and K_T I_T) at the camera's first hit.
     #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn shade<R: Radiance>(
+    fn shade<const N: usize, R: Radiance<N>>(
         &self,
         ray: &Ray,
         hit: &SurfaceHit,
-        side: Side,
+        side: Side<N>,
         depth: u32,
-        beta: &SampledSpectrum,
+        beta: &SampledSpectrum<N>,
         media: Media,
         cx: &mut Cx,
     ) -> R {
@@ -507,7 +541,7 @@ impl<'a> Integrator<'a> {
         let front = ray.d.dot(hit.ng) < 0.0;
         let entering = front || m.two_sided;
         let (ng, ns) = if front { (hit.ng, hit.ns) } else { (-hit.ng, -hit.ns) };
-        let tints: Tints;
+        let tints: Tints<N>;
         let at = Local {
             hit,
             d: ray.d,
@@ -602,16 +636,16 @@ impl<'a> Integrator<'a> {
     /// energy-conserving form `(K_D/π + K_S (n+2)/2π <V,R>^n) <N,L> I_L S_L` (physical).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn direct(
+    fn direct<const N: usize>(
         &self,
-        at: &Local,
+        at: &Local<N>,
         m: &Material,
         mt: &MaterialTables,
         light: &LightTables,
         inc: &Incident,
-        beta: &SampledSpectrum,
+        beta: &SampledSpectrum<N>,
         cx: &mut Cx,
-    ) -> SampledSpectrum {
+    ) -> SampledSpectrum<N> {
         let wl = cx.wl;
         let cos = at.ns.dot(inc.wi);
         // No shadow ray when the surface faces away from the light.
@@ -661,7 +695,13 @@ impl<'a> Integrator<'a> {
 
     /// S_L: the product of K_T over every surface between the point and the light,
     /// times the Beer–Lambert transmittance of each absorbing medium along the way.
-    fn shadow(&self, at: &Local, inc: &Incident, beta: &SampledSpectrum, cx: &mut Cx) -> SampledSpectrum {
+    fn shadow<const N: usize>(
+        &self,
+        at: &Local<N>,
+        inc: &Incident,
+        beta: &SampledSpectrum<N>,
+        cx: &mut Cx,
+    ) -> SampledSpectrum<N> {
         let wl = cx.wl;
         cx.counts.shadow += 1;
         let origin = spawn_origin(at.hit.p, at.hit.p_error, at.ng, inc.wi);

@@ -20,7 +20,8 @@ pub use density::{Emitters, SCENE_WEIGHTS, WavelengthDensity};
 pub(crate) use interpolate::linear as interpolate_linear;
 pub use rgb::{rgb_basis, rgb_basis_weights, rgb_illuminant, rgb_reflectance, rgb_unbounded};
 pub use sampled::{
-    JITTER_LEVELS, MAX_WAVELENGTHS, SampledSpectrum, WavelengthSampler, WavelengthSampling, Wavelengths, cmf_at,
+    JITTER_LEVELS, LANE_WIDTHS, MAX_WAVELENGTHS, SampledSpectrum, WavelengthSampler, WavelengthSampling, Wavelengths,
+    cmf_at, lane_width,
 };
 pub use tables::{Illuminant, cie_cmf, cie_y_integral, illuminant};
 pub use tabulated::{Tabulated, TabulatedIor};
@@ -107,11 +108,18 @@ impl Spectrum {
     /// The values at each wavelength of a packet.
     #[inline]
     pub fn sample(&self, wl: &Wavelengths) -> SampledSpectrum {
+        self.sample_in(wl)
+    }
+
+    /// [`Spectrum::sample`] in `N` lanes (lanes past the packet's are zero, except
+    /// for a constant).
+    #[inline]
+    pub fn sample_in<const N: usize>(&self, wl: &Wavelengths) -> SampledSpectrum<N> {
         match self {
             Spectrum::Constant(c) => SampledSpectrum::splat(*c),
             Spectrum::Dense(t) => {
                 let mut out = SampledSpectrum::ZERO;
-                for i in 0..wl.n {
+                for i in 0..wl.n.min(N) {
                     let c = wl.cell[i] as usize;
                     let f = wl.frac[i];
                     out.0[i] = t.values[c] * (1.0 - f) + t.values[c + 1] * f;

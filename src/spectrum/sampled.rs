@@ -7,19 +7,29 @@
 use super::{DENSE_LEN, Emitters, LAMBDA_MAX, LAMBDA_MIN, SCENE_WEIGHTS, WavelengthDensity, cie_cmf, cie_y_integral};
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Sub};
 
-/// The largest packet: the fixed width of every [`SampledSpectrum`].
+/// The largest packet, and the widest [`SampledSpectrum`].
 pub const MAX_WAVELENGTHS: usize = 32;
 
-/// Values of a spectrum at the wavelengths of a packet.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SampledSpectrum(pub [f32; MAX_WAVELENGTHS]);
+/// The lane widths the renderer is compiled for; a render of `n` wavelengths carries
+/// its spectra in the narrowest one that holds them ([`lane_width`]).
+pub const LANE_WIDTHS: [usize; 4] = [4, 8, 16, MAX_WAVELENGTHS];
 
-impl SampledSpectrum {
-    pub const ZERO: SampledSpectrum = SampledSpectrum([0.0; MAX_WAVELENGTHS]);
+/// The narrowest of [`LANE_WIDTHS`] that holds `n` wavelengths.
+pub fn lane_width(n: usize) -> usize {
+    LANE_WIDTHS.into_iter().find(|&w| n <= w).unwrap_or(MAX_WAVELENGTHS)
+}
+
+/// Values of a spectrum at the wavelengths of a packet, in `N` lanes (32 unless a
+/// render chose a narrower width for fewer wavelengths).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampledSpectrum<const N: usize = MAX_WAVELENGTHS>(pub [f32; N]);
+
+impl<const N: usize> SampledSpectrum<N> {
+    pub const ZERO: SampledSpectrum<N> = SampledSpectrum([0.0; N]);
 
     #[inline]
     pub fn splat(v: f32) -> Self {
-        SampledSpectrum([v; MAX_WAVELENGTHS])
+        SampledSpectrum([v; N])
     }
 
     #[inline]
@@ -27,16 +37,22 @@ impl SampledSpectrum {
         SampledSpectrum(std::array::from_fn(f))
     }
 
+    /// The first `N` lanes of a wider spectrum (all of a narrower one's, the rest 0).
+    #[inline]
+    pub fn resized<const M: usize>(&self) -> SampledSpectrum<M> {
+        SampledSpectrum::from_fn(|i| if i < N { self.0[i] } else { 0.0 })
+    }
+
     #[inline]
     pub fn max(&self) -> f32 {
-        // Eight running maxima, in a form the compiler turns into vector compares
-        // (f32::max in a fold is a serial chain); negative and NaN lanes are ignored.
+        // Up to eight running maxima, in a form the compiler turns into vector
+        // compares (f32::max in a fold is a serial chain); negative and NaN lanes
+        // are ignored.
         let pick = |a: f32, b: f32| if b > a { b } else { a };
-        let mut m = [0.0f32; 8];
-        for chunk in self.0.chunks_exact(8) {
-            for k in 0..8 {
-                m[k] = pick(m[k], chunk[k]);
-            }
+        const W: usize = 8;
+        let mut m = [0.0f32; W];
+        for (i, v) in self.0.iter().enumerate() {
+            m[i % W] = pick(m[i % W], *v);
         }
         m.into_iter().fold(0.0, pick)
     }
@@ -69,17 +85,17 @@ impl SampledSpectrum {
 
 macro_rules! lanewise {
     ($trait:ident, $f:ident, $op:tt) => {
-        impl $trait for SampledSpectrum {
-            type Output = SampledSpectrum;
+        impl<const N: usize> $trait for SampledSpectrum<N> {
+            type Output = SampledSpectrum<N>;
             #[inline]
-            fn $f(self, o: SampledSpectrum) -> SampledSpectrum {
+            fn $f(self, o: SampledSpectrum<N>) -> SampledSpectrum<N> {
                 SampledSpectrum(std::array::from_fn(|i| self.0[i] $op o.0[i]))
             }
         }
-        impl $trait<f32> for SampledSpectrum {
-            type Output = SampledSpectrum;
+        impl<const N: usize> $trait<f32> for SampledSpectrum<N> {
+            type Output = SampledSpectrum<N>;
             #[inline]
-            fn $f(self, o: f32) -> SampledSpectrum {
+            fn $f(self, o: f32) -> SampledSpectrum<N> {
                 SampledSpectrum(std::array::from_fn(|i| self.0[i] $op o))
             }
         }
@@ -90,19 +106,19 @@ lanewise!(Sub, sub, -);
 lanewise!(Mul, mul, *);
 lanewise!(Div, div, /);
 
-impl AddAssign for SampledSpectrum {
+impl<const N: usize> AddAssign for SampledSpectrum<N> {
     #[inline]
-    fn add_assign(&mut self, o: SampledSpectrum) {
-        for i in 0..MAX_WAVELENGTHS {
+    fn add_assign(&mut self, o: SampledSpectrum<N>) {
+        for i in 0..N {
             self.0[i] += o.0[i];
         }
     }
 }
 
-impl MulAssign for SampledSpectrum {
+impl<const N: usize> MulAssign for SampledSpectrum<N> {
     #[inline]
-    fn mul_assign(&mut self, o: SampledSpectrum) {
-        for i in 0..MAX_WAVELENGTHS {
+    fn mul_assign(&mut self, o: SampledSpectrum<N>) {
+        for i in 0..N {
             self.0[i] *= o.0[i];
         }
     }
@@ -193,9 +209,9 @@ impl Wavelengths {
 
     /// X, Y, Z of radiance sampled at this packet.
     #[inline]
-    pub fn to_xyz(&self, l: &SampledSpectrum) -> [f64; 3] {
+    pub fn to_xyz<const N: usize>(&self, l: &SampledSpectrum<N>) -> [f64; 3] {
         let mut xyz = [0.0f32; 3];
-        for i in 0..self.n {
+        for i in 0..self.n.min(N) {
             for (c, out) in xyz.iter_mut().enumerate() {
                 *out += l.0[i] * self.xyz_weight[i][c];
             }
@@ -218,6 +234,8 @@ pub struct WavelengthSampler {
     id: u32,
     /// Scene sampling: the mixture weight α it chose (0 is uniform).
     scene_weight: Option<f64>,
+    /// The lane width its packets are carried in ([`lane_width`] of their size).
+    lanes: usize,
 }
 
 /// Jitter levels per stratum for stratified sampling.
@@ -262,7 +280,14 @@ impl WavelengthSampler {
             packets,
             id,
             scene_weight,
+            lanes: lane_width(n),
         }
+    }
+
+    /// The lane width a render of these packets carries its spectra in: the
+    /// narrowest of [`LANE_WIDTHS`] that holds the packet size.
+    pub fn lanes(&self) -> usize {
+        self.lanes
     }
 
     /// For scene sampling, the weight α of the scene's shape in the density it chose

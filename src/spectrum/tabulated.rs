@@ -2,9 +2,10 @@
 //!
 //! A stratified render draws its packets from a fixed set (one per jitter level), so
 //! each scene spectrum can be sampled at all of them once, before tracing. Looking a
-//! spectrum up is then one contiguous 128-byte load instead of a gather and a lerp
-//! per lane. The values are the same bits sampling gives; a packet from another
-//! sampler (or built by hand) falls back to sampling the spectra.
+//! spectrum up is then one contiguous load of the sampler's lane width (128 bytes at
+//! 32 lanes) instead of a gather and a lerp per lane. The values are the same bits
+//! sampling gives; a packet from another sampler (or built by hand), or a lookup at
+//! another width, falls back to sampling the spectra.
 
 use super::sampled::NO_SAMPLER;
 use super::{SampledSpectrum, Spectrum, WavelengthSampler, Wavelengths};
@@ -14,9 +15,32 @@ use super::{SampledSpectrum, Spectrum, WavelengthSampler, Wavelengths};
 pub struct Tabulated {
     a: Spectrum,
     b: Spectrum,
-    /// The sampler the table was built over, and the values at each of its packets.
+    /// The sampler the table was built over, and the values at each of its packets:
+    /// `lanes` values per packet, at the sampler's lane width.
     sampler: u32,
-    table: Box<[SampledSpectrum]>,
+    lanes: usize,
+    table: Box<[f32]>,
+}
+
+/// Every packet of `sampler`, its values from `f` in the sampler's lane width, one
+/// packet after another.
+fn lay_out(sampler: &WavelengthSampler, f: impl Fn(&Wavelengths) -> SampledSpectrum) -> Box<[f32]> {
+    let lanes = sampler.lanes();
+    sampler
+        .packets()
+        .iter()
+        .flat_map(|wl| f(wl).0.into_iter().take(lanes))
+        .collect()
+}
+
+/// Packet `index`'s row of a table laid out `lanes` wide, if it is `N` wide.
+#[inline]
+fn row<const N: usize>(table: &[f32], lanes: usize, index: u32) -> Option<SampledSpectrum<N>> {
+    if lanes != N {
+        return None;
+    }
+    let row = table.get(index as usize * N..)?.first_chunk::<N>()?;
+    Some(SampledSpectrum(*row))
 }
 
 impl Tabulated {
@@ -29,26 +53,30 @@ impl Tabulated {
     /// zeros need no table.
     pub fn product(a: &Spectrum, b: &Spectrum, sampler: &WavelengthSampler) -> Tabulated {
         let constant = matches!((a, b), (Spectrum::Constant(_), Spectrum::Constant(_)));
-        let (sampler, table) = if constant || a.is_zero() || b.is_zero() {
+        let (id, table) = if constant || a.is_zero() || b.is_zero() {
             (NO_SAMPLER, Box::default())
         } else {
-            let table = sampler.packets().iter().map(|wl| a.sample(wl) * b.sample(wl)).collect();
-            (sampler.id(), table)
+            (sampler.id(), lay_out(sampler, |wl| a.sample(wl) * b.sample(wl)))
         };
         Tabulated {
             a: a.clone(),
             b: b.clone(),
-            sampler,
+            sampler: id,
+            lanes: sampler.lanes(),
             table,
         }
     }
 
+    /// The values at `wl`, in `N` lanes.
     #[inline]
-    pub fn get(&self, wl: &Wavelengths) -> SampledSpectrum {
-        if wl.sampler == self.sampler && self.sampler != NO_SAMPLER {
-            self.table[wl.index as usize]
-        } else {
-            self.a.sample(wl) * self.b.sample(wl)
+    pub fn get<const N: usize>(&self, wl: &Wavelengths) -> SampledSpectrum<N> {
+        let tabulated = || row::<N>(&self.table, self.lanes, wl.index);
+        match (wl.sampler == self.sampler && self.sampler != NO_SAMPLER)
+            .then(tabulated)
+            .flatten()
+        {
+            Some(v) => v,
+            None => self.a.sample_in(wl) * self.b.sample_in(wl),
         }
     }
 
@@ -64,31 +92,39 @@ impl Tabulated {
 pub struct TabulatedIor {
     ior: crate::ior::Ior,
     sampler: u32,
-    table: Box<[SampledSpectrum]>,
+    lanes: usize,
+    table: Box<[f32]>,
 }
 
 impl TabulatedIor {
     pub fn new(ior: &crate::ior::Ior, sampler: &WavelengthSampler) -> TabulatedIor {
         let (id, table) = if ior.is_dispersive() {
             let lanes = |wl: &Wavelengths| SampledSpectrum::from_fn(|i| ior.eval(wl.lambda[i]));
-            (sampler.id(), sampler.packets().iter().map(lanes).collect())
+            (sampler.id(), lay_out(sampler, lanes))
         } else {
             (NO_SAMPLER, Box::default())
         };
         TabulatedIor {
             ior: ior.clone(),
             sampler: id,
+            lanes: sampler.lanes(),
             table,
         }
     }
 
-    /// n at every lane of `wl`.
+    /// n at every lane of `wl`, in `N` lanes.
     #[inline]
-    pub fn get(&self, wl: &Wavelengths) -> SampledSpectrum {
+    pub fn get<const N: usize>(&self, wl: &Wavelengths) -> SampledSpectrum<N> {
+        let tabulated = || row::<N>(&self.table, self.lanes, wl.index);
         match &self.ior {
             crate::ior::Ior::Constant(n) => SampledSpectrum::splat(*n),
-            _ if wl.sampler == self.sampler && self.sampler != NO_SAMPLER => self.table[wl.index as usize],
-            ior => SampledSpectrum::from_fn(|i| ior.eval(wl.lambda[i])),
+            ior => match (wl.sampler == self.sampler && self.sampler != NO_SAMPLER)
+                .then(tabulated)
+                .flatten()
+            {
+                Some(v) => v,
+                None => SampledSpectrum::from_fn(|i| ior.eval(wl.lambda[i])),
+            },
         }
     }
 
