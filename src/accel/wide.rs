@@ -298,6 +298,109 @@ impl Drop for Stack {
     }
 }
 
+/// A packet's rays as lanes, for testing one box against all of them at once: only
+/// for rays whose directions share their signs, so that every ray has the same near
+/// planes.
+pub struct PacketRays {
+    origin: [[f32; PACKET]; 3],
+    inv_d: [[f32; PACKET]; 3],
+    far_inv: [[f32; PACKET]; 3],
+    near_side: [usize; 3],
+}
+
+impl PacketRays {
+    fn new(rays: &[NodeRay; PACKET], active: u32) -> Option<PacketRays> {
+        let first = rays[active.trailing_zeros() as usize].near_side;
+        let odd = |r: &NodeRay| r.near_side != first || !r.origin.iter().all(|v| v.is_finite());
+        if (0..PACKET).any(|k| active & (1 << k) != 0 && odd(&rays[k])) {
+            return None;
+        }
+        Some(PacketRays {
+            origin: std::array::from_fn(|a| std::array::from_fn(|k| rays[k].origin[a])),
+            inv_d: std::array::from_fn(|a| std::array::from_fn(|k| rays[k].inv_d[a])),
+            far_inv: std::array::from_fn(|a| std::array::from_fn(|k| rays[k].inv_d[a] * FAR_SCALE)),
+            near_side: first,
+        })
+    }
+}
+
+impl WideNode {
+    /// For each child, which of the packet's rays in `lanes` enter it, and their
+    /// nearest entry: the same comparisons on the same values as [`WideNode::intersect`]
+    /// for each ray.
+    #[inline(always)]
+    fn intersect_packet(
+        &self,
+        p: &PacketRays,
+        tmax: &[f32; PACKET],
+        lanes: u32,
+        entered: &mut [u8; WIDTH],
+        nearest: &mut [f32; WIDTH],
+    ) {
+        let plane = |axis: usize, near: bool, c: usize| {
+            let lo = self.lo[axis][c / 4][c % 4];
+            let hi = self.hi[axis][c / 4][c % 4];
+            if (p.near_side[axis] == 0) == near { lo } else { hi }
+        };
+        let mut used = self.used;
+        while used != 0 {
+            let c = used.trailing_zeros() as usize;
+            used &= used - 1;
+            let mut t_near = [0.0f32; PACKET];
+            let mut t_far = *tmax;
+            for axis in 0..3 {
+                let (n, f) = (plane(axis, true, c), plane(axis, false, c));
+                for k in 0..PACKET {
+                    let tn = (n - p.origin[axis][k]) * p.inv_d[axis][k];
+                    let tf = (f - p.origin[axis][k]) * p.far_inv[axis][k];
+                    t_near[k] = if tn > t_near[k] { tn } else { t_near[k] };
+                    t_far[k] = if tf < t_far[k] { tf } else { t_far[k] };
+                }
+            }
+            let mut mask = 0u8;
+            let mut best = f32::INFINITY;
+            for k in 0..PACKET {
+                let hit = t_near[k] <= t_far[k] && lanes & (1 << k) != 0;
+                mask |= u8::from(hit) << k;
+                let t = if hit { t_near[k] } else { f32::INFINITY };
+                best = if t < best { t } else { best };
+            }
+            entered[c] = mask;
+            nearest[c] = best;
+        }
+    }
+}
+
+/// Rays per packet ([`WideBvh::closest_packet`]).
+pub const PACKET: usize = 8;
+
+/// A packet walk's stack: each entry's nearest entry distance over its rays, its
+/// reference, and which rays entered it. Borrowed from the thread like [`Stack`].
+struct PacketStack {
+    entries: Vec<(f32, u32, u8)>,
+}
+
+thread_local! {
+    static PACKET_STACKS: Cell<Vec<(f32, u32, u8)>> = const { Cell::new(Vec::new()) };
+}
+
+impl PacketStack {
+    #[inline(always)]
+    fn new() -> PacketStack {
+        let mut entries = PACKET_STACKS.with(Cell::take);
+        entries.clear();
+        PacketStack { entries }
+    }
+}
+
+impl Drop for PacketStack {
+    #[inline(always)]
+    fn drop(&mut self) {
+        let entries = std::mem::take(&mut self.entries);
+        PACKET_STACKS.with(|s| s.set(entries));
+    }
+}
+
 /// Of the two or more children in `first` and the mask `rest`, push all but the
 /// nearest, farthest first, and return the nearest.
 #[inline(always)]
@@ -524,6 +627,158 @@ impl WideBvh {
                         break;
                     }
                     Some(_) => {}
+                }
+            }
+        }
+    }
+
+    /// [`WideBvh::closest`] for a packet of up to [`PACKET`] rays at once (the lanes
+    /// of `active`): each node is fetched and its children ordered once for every ray
+    /// that enters it, and each ray meets exactly the boxes and leaves its own walk
+    /// would test, with its own `tmax[r]`. `visit` gets the ray's lane as well.
+    #[inline(always)]
+    pub fn closest_packet(
+        &self,
+        rays: &[NodeRay; PACKET],
+        woops: &[WoopRay; PACKET],
+        active: u32,
+        tmax: &mut [f32; PACKET],
+        (nodes, tests): (&mut u64, &mut u64),
+        mut visit: impl FnMut(usize, usize, Option<TriangleHit>, &mut f32),
+    ) {
+        if self.nodes.is_empty() || active == 0 {
+            return;
+        }
+        let mut stack = PacketStack::new();
+        let (mut current, mut lanes) = (0u32, active);
+        let simd = PacketRays::new(rays, active);
+        let simd = simd.as_ref();
+        loop {
+            if current & (LEAF | TRIANGLES) == LEAF | TRIANGLES {
+                let leaf = &self.triangles[(current & INDEX) as usize];
+                let mut each = lanes;
+                while each != 0 {
+                    let r = each.trailing_zeros() as usize;
+                    each &= each - 1;
+                    *tests += u64::from(leaf.used.count_ones());
+                    let tmax = &mut tmax[r];
+                    let found = leaf.test(&woops[r], *tmax);
+                    let mut open = found.open;
+                    while open != 0 {
+                        let i = open.trailing_zeros() as usize;
+                        open &= open - 1;
+                        let id = (leaf.first as usize) + i;
+                        if found.hits & (1 << i) == 0 {
+                            visit(r, id, None, tmax);
+                            continue;
+                        }
+                        let (det, t_scaled) = (found.det[i], found.t_scaled[i]);
+                        if (det < 0.0 && t_scaled < *tmax * det) || (det > 0.0 && t_scaled > *tmax * det) {
+                            continue;
+                        }
+                        let hit = TriangleHit {
+                            t: found.t[i],
+                            b: [found.b[0][i], found.b[1][i], found.b[2][i]],
+                        };
+                        visit(r, id, Some(hit), tmax);
+                    }
+                }
+            } else if current & LEAF != 0 {
+                let mut each = lanes;
+                while each != 0 {
+                    let r = each.trailing_zeros() as usize;
+                    each &= each - 1;
+                    let tmax = &mut tmax[r];
+                    let _ = Self::leaf_primitives(current, tests, |id| {
+                        visit(r, id, None, tmax);
+                        ControlFlow::Continue(())
+                    });
+                }
+            } else {
+                let node = &self.nodes[current as usize];
+                // Which rays enter each child, and the nearest entry among them.
+                let mut entered = [0u8; WIDTH];
+                let mut nearest = [f32::INFINITY; WIDTH];
+                let mut children = 0u32;
+                let mut each = lanes;
+                if let Some(p) = simd {
+                    *nodes += u64::from(lanes.count_ones());
+                    node.intersect_packet(p, tmax, lanes, &mut entered, &mut nearest);
+                    for (c, e) in entered.iter().enumerate() {
+                        children |= u32::from(*e != 0) << c;
+                    }
+                    each = 0;
+                }
+                while each != 0 {
+                    let r = each.trailing_zeros() as usize;
+                    each &= each - 1;
+                    *nodes += 1;
+                    let (near, mut mask) = node.intersect(&rays[r], tmax[r]);
+                    children |= mask;
+                    let near = [near[0].to_array(), near[1].to_array()];
+                    while mask != 0 {
+                        let c = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        entered[c] |= 1 << r;
+                        let t = near[c / 4][c % 4];
+                        if t < nearest[c] {
+                            nearest[c] = t;
+                        }
+                    }
+                }
+                if children != 0 {
+                    let first = children.trailing_zeros() as usize;
+                    let rest = children & (children - 1);
+                    if rest == 0 {
+                        current = node.child[first];
+                        lanes = u32::from(entered[first]);
+                        continue;
+                    }
+                    // Farthest first onto the stack, the nearest visited now.
+                    let mut order = [(0.0f32, 0u32, 0u8); WIDTH];
+                    let mut n = 0;
+                    let mut each = children;
+                    while each != 0 {
+                        let c = each.trailing_zeros() as usize;
+                        each &= each - 1;
+                        let entry = (nearest[c], node.child[c], entered[c]);
+                        let mut k = n;
+                        while k > 0 && order[k - 1].0 < entry.0 {
+                            order[k] = order[k - 1];
+                            k -= 1;
+                        }
+                        order[k] = entry;
+                        n += 1;
+                    }
+                    for &entry in &order[..n - 1] {
+                        stack.entries.push(entry);
+                    }
+                    current = order[n - 1].1;
+                    lanes = u32::from(order[n - 1].2);
+                    continue;
+                }
+            }
+            // Next: the nearest stacked entry, for the rays whose nearest hit so far
+            // is not nearer than the entry's nearest entry point.
+            loop {
+                match stack.entries.pop() {
+                    None => return,
+                    Some((t, r, m)) => {
+                        let mut keep = 0u32;
+                        let mut each = u32::from(m);
+                        while each != 0 {
+                            let k = each.trailing_zeros() as usize;
+                            each &= each - 1;
+                            if t <= tmax[k] {
+                                keep |= 1 << k;
+                            }
+                        }
+                        if keep != 0 {
+                            current = r;
+                            lanes = keep;
+                            break;
+                        }
+                    }
                 }
             }
         }
