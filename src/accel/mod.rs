@@ -28,7 +28,6 @@ mod instance;
 mod wide;
 
 pub use instance::Instance;
-pub use wide::PACKET;
 use wide::{NodeRay, WideBvh};
 
 /// Padding of each primitive's box, relative to its own coordinates: bounds such as a
@@ -237,19 +236,6 @@ impl Accel {
         closest_hit(self, ray, tmax, counts)
     }
 
-    /// [`Accel::closest_hit_counted`] for the rays of `active` (a mask over the
-    /// packet), traced together ([`wide::WideBvh::closest_packet`]): the same hits,
-    /// for coherent rays in less time.
-    #[inline]
-    pub fn closest_hit_packet(
-        &self,
-        rays: &[Ray; PACKET],
-        active: u32,
-        counts: &mut RayCounts,
-    ) -> [Option<SurfaceHit>; PACKET] {
-        closest_hit_packet(self, rays, active, counts)
-    }
-
     /// Walk every surface crossing in `(0, tmax)` in no particular order, calling
     /// `visit` with the crossed primitive's material and the crossing, until it says
     /// stop. Returns true when the walk reached `tmax` without being stopped.
@@ -382,50 +368,6 @@ fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> O
     let mut hit = accel.prims[id].surface(&r, &h, &accel.attributes);
     hit.object = accel.objects[id];
     Some(hit)
-}
-
-#[inline(never)]
-fn closest_hit_packet(
-    accel: &Accel,
-    rays: &[Ray; PACKET],
-    active: u32,
-    counts: &mut RayCounts,
-) -> [Option<SurfaceHit>; PACKET] {
-    let r: [TestRay; PACKET] = std::array::from_fn(|k| TestRay::new(&rays[k]));
-    let nrays: [NodeRay; PACKET] = std::array::from_fn(|k| NodeRay::new(rays[k].o, rays[k].d));
-    let woops = r.map(|t| t.woop);
-    let mut tmax = [f32::INFINITY; PACKET];
-    let mut best: [Option<(usize, Hit)>; PACKET] = [None; PACKET];
-    let mut inner = RayCounts::default();
-    let (mut nodes, mut tests) = (0u64, 0u64);
-    for part in &accel.parts {
-        part.bvh.closest_packet(
-            &nrays,
-            &woops,
-            active,
-            &mut tmax,
-            (&mut nodes, &mut tests),
-            |k, id, decided, tmax| {
-                let id = part.first + id;
-                let hit = match decided {
-                    Some(h) => Some(Hit::At { t: h.t, local: h.b }),
-                    None => accel.prims[id].intersect(&r[k], *tmax, &mut inner),
-                };
-                if let Some(h) = hit {
-                    *tmax = h.t();
-                    best[k] = Some((id, h));
-                }
-            },
-        );
-    }
-    counts.node_visits += nodes + inner.node_visits;
-    counts.prim_tests += tests + inner.prim_tests;
-    std::array::from_fn(|k| {
-        let (id, h) = best[k].as_ref()?;
-        let mut hit = accel.prims[*id].surface(&r[k], h, &accel.attributes);
-        hit.object = accel.objects[*id];
-        Some(hit)
-    })
 }
 
 #[inline(never)]

@@ -18,7 +18,7 @@
 //! meshes of at most N triangles.
 
 use glam::Vec3A;
-use snell::accel::{Accel, Crossing, PACKET};
+use snell::accel::{Accel, Crossing};
 use snell::geometry::{Geometry, Ray, spawn_origin};
 use snell::stats::RayCounts;
 use std::io::Write;
@@ -190,49 +190,6 @@ fn snell_closest(accel: &Accel, set: &RaySet) -> (f64, usize) {
     (set.rays.len() as f64 / median(times) * 1e-6, hits)
 }
 
-/// Mrays/s of closest hits traced in packets of 8 camera rays (tiles of `tile.0` ×
-/// `tile.1` pixels of the 512 × 512 grid), and how many rays found a different hit
-/// (primitive distance) than traced alone.
-fn snell_packets(accel: &Accel, set: &RaySet, tile: (usize, usize)) -> (f64, usize) {
-    // The rays in tile order.
-    let (tw, th) = tile;
-    let mut order = Vec::with_capacity(set.rays.len());
-    for ty in (0..SIDE).step_by(th) {
-        for tx in (0..SIDE).step_by(tw) {
-            for y in ty..ty + th {
-                for x in tx..tx + tw {
-                    order.push(set.rays[y * SIDE + x].0);
-                }
-            }
-        }
-    }
-    let packets: Vec<[Ray; PACKET]> = order
-        .chunks_exact(PACKET)
-        .map(|c| std::array::from_fn(|k| c[k]))
-        .collect();
-    let mut times = Vec::new();
-    let mut differ = 0;
-    for _ in 0..REPEATS {
-        let mut counts = RayCounts::default();
-        let start = Instant::now();
-        let mut found = Vec::with_capacity(order.len());
-        for p in &packets {
-            found.extend(
-                accel
-                    .closest_hit_packet(p, (1 << PACKET) - 1, &mut counts)
-                    .map(|h| h.map(|h| h.t)),
-            );
-        }
-        times.push(start.elapsed().as_secs_f64());
-        differ = order
-            .iter()
-            .zip(&found)
-            .filter(|(r, t)| accel.closest_hit(r, f32::INFINITY).map(|h| h.t) != **t)
-            .count();
-    }
-    (order.len() as f64 / median(times) * 1e-6, differ)
-}
-
 /// Mrays/s of any hits (stopping at the first crossing), and the occluded count.
 fn snell_any(accel: &Accel, set: &RaySet) -> (f64, usize) {
     let mut times = Vec::new();
@@ -352,18 +309,6 @@ fn main() {
             if std::env::var_os("KERNEL_MISS_ONLY").is_some() {
                 return;
             }
-        }
-        if std::env::var_os("KERNEL_PACKETS").is_some() {
-            let single = snell_closest(&accel, &camera).0;
-            let (strip, d1) = snell_packets(&accel, &camera, (8, 1));
-            let (tile, d2) = snell_packets(&accel, &camera, (4, 2));
-            eprintln!(
-                "{name} {}: camera rays single {single:.2}, packets 8x1 {strip:.2} ({:.2}x, {d1} differ), 4x2 {tile:.2} ({:.2}x, {d2} differ)",
-                tris.len(),
-                strip / single,
-                tile / single
-            );
-            continue;
         }
         let segments = random_rays(lo, hi, 1, (hi - lo).length() * 0.25);
         for (kind, closest, any) in [("coherent", &camera, &shadow), ("random", &random, &segments)] {
