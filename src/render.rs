@@ -373,6 +373,36 @@ fn render_film_banded(
 // chunk of rows (glass near the top of mount) while the other idled: two threads
 // gave 1.4-1.8x one. A row is thousands of rays, so a job per row costs nothing.
 
+/// One row of pixel corners: each corner's XYZ and whether its ray hit, and the
+/// row's tally. The XYZ is kept as the f32 sums it is rounded up from
+/// ([`crate::spectrum::Wavelengths::to_xyz`]), so nothing is lost, in half the memory.
+type CornerRow = (Vec<([f32; 3], bool)>, Tally);
+
+/// Corner row `y` of the SPD's sampling, its spectra `N` lanes wide; a corner whose
+/// radiance is not finite counts as black.
+fn corner_row<const N: usize>(
+    integrator: &Integrator,
+    camera: &Camera,
+    settings: &RenderSettings,
+    y: u32,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> CornerRow {
+    let mut tally = Tally::default();
+    let cw = settings.width + 1;
+    let corners = (0..cw)
+        .take_while(|_| !stop())
+        .map(|x| {
+            let corner = y as u64 * cw as u64 + x as u64;
+            let mut rng = SampleRng::new(settings.seed, corner, 0);
+            let wl = integrator.wavelengths().sample(rng.uniform());
+            let ray = camera.ray(x as f32, y as f32);
+            let (xyz, sample) = trace_sample::<N>(integrator, &ray, wl, &mut rng, None, false, &mut tally, (x, y, 0));
+            (xyz.map_or([0.0; 3], |c| c.map(|v| v as f32)), sample.first.is_some())
+        })
+        .collect();
+    (corners, tally)
+}
+
 /// The SPD's sampling: one eye ray through every pixel corner, (w+1)×(h+1) in all,
 /// and each pixel the mean of its four corners. `on_row` is called per corner row.
 fn render_corners(
@@ -386,35 +416,16 @@ fn render_corners(
     let integrator = Integrator::new(scene, settings).with_stop(stop);
     let spectral_time = spectral_start.elapsed();
     let start = Instant::now();
-    let wavelengths = integrator.wavelengths();
-    let (cw, ch) = (settings.width + 1, settings.height + 1);
+    let ch = settings.height + 1;
 
-    /// One row of corners: XYZ and hit per corner.
-    type CornerRow = (Vec<([f64; 3], bool)>, Tally);
     let rows: Vec<CornerRow> = (0..ch)
         .into_par_iter()
         // One row per job (ROW_JOBS).
         .with_max_len(1)
         .map(|y| {
-            let mut tally = Tally::default();
-            let corners = (0..cw)
-                .take_while(|_| !stop())
-                .map(|x| {
-                    let corner = y as u64 * cw as u64 + x as u64;
-                    let mut rng = SampleRng::new(settings.seed, corner, 0);
-                    let wl = wavelengths.sample(rng.uniform());
-                    let ray = camera.ray(x as f32, y as f32);
-                    // A corner whose radiance is not finite counts as black.
-                    let (xyz, first) = at_lane_width!(integrator.lanes(), N => {
-                        let (xyz, sample) =
-                            trace_sample::<N>(&integrator, &ray, wl, &mut rng, None, false, &mut tally, (x, y, 0));
-                        (xyz, sample.first.is_some())
-                    });
-                    (xyz.unwrap_or([0.0; 3]), first)
-                })
-                .collect();
+            let row = at_lane_width!(integrator.lanes(), N => corner_row::<N>(&integrator, &camera, settings, y, stop));
             on_row();
-            (corners, tally)
+            row
         })
         .collect();
 
@@ -425,25 +436,30 @@ fn render_corners(
     for (_, tally) in &rows {
         total.add(tally);
     }
-    // Each pixel is the mean of its four corners, summed in a fixed order.
-    let (w, h) = (settings.width as usize, settings.height as usize);
-    let mut xyz = Vec::with_capacity(w * h);
-    let mut coverage = Vec::with_capacity(w * h);
-    for pair in rows.windows(2) {
-        for x in 0..w {
-            let (mut sum, mut hits) = ([0.0f64; 3], 0u32);
-            for corners in [&pair[0].0, &pair[1].0] {
-                for (c, hit) in &corners[x..x + 2] {
-                    for (s, v) in sum.iter_mut().zip(c) {
-                        *s += v;
+    // Each pixel is the mean of its four corners, summed in a fixed order, the rows
+    // in parallel.
+    let w = settings.width as usize;
+    let mut xyz = vec![[0.0f64; 3]; w * settings.height as usize];
+    let mut coverage = vec![0.0f32; w * settings.height as usize];
+    xyz.par_chunks_mut(w)
+        .zip(coverage.par_chunks_mut(w))
+        .enumerate()
+        .for_each(|(y, (xyz, coverage))| {
+            let (above, below) = (&rows[y].0, &rows[y + 1].0);
+            for x in 0..w {
+                let (mut sum, mut hits) = ([0.0f64; 3], 0u32);
+                for corners in [above, below] {
+                    for (c, hit) in &corners[x..x + 2] {
+                        for (s, v) in sum.iter_mut().zip(c) {
+                            *s += f64::from(*v);
+                        }
+                        hits += *hit as u32;
                     }
-                    hits += *hit as u32;
                 }
+                xyz[x] = sum.map(|c| c * 0.25);
+                coverage[x] = (hits as f64 * 0.25) as f32;
             }
-            xyz.push(sum.map(|c| c * 0.25));
-            coverage.push((hits as f64 * 0.25) as f32);
-        }
-    }
+        });
     let film = Film::beauty(settings.width, settings.height, xyz, coverage);
     Some(total.into_rendered(film, &integrator, spectral_time, start))
 }
