@@ -1,6 +1,9 @@
 //! Procedural NFF scenes of any size, in the spirit of Haines' SPD generators
-//! (written for snell, not ported): a sphereflake and a Sierpinski tetrahedron. The
-//! scaling benchmark (docs/spd.md) renders them from about 10³ to 10⁶ primitives.
+//! (written for snell, not ported): a sphereflake and a Sierpinski tetrahedron, which
+//! the scaling benchmark (docs/spd.md) renders from about 10³ to 10⁶ primitives; and
+//! two SPD databases that ../shared does not carry, rings and gears, built to the
+//! scene descriptions of Haines' `rings.c` and `gears.c` (the view, lights,
+//! materials and geometry those programs define; data/spd/README.md).
 
 use glam::DVec3;
 use std::fmt::Write;
@@ -13,14 +16,48 @@ pub enum Generator {
     Sphereflake,
     /// A Sierpinski tetrahedron: 4^depth tetrahedra, 4^(depth+1) triangles.
     Tetra,
+    /// SPD rings: a pyramid of objects, each six pentagonal rings of cylinders and
+    /// spheres through the edge midpoints of a dodecahedron, before a wall; size
+    /// factor n gives 5n(n+1)(2n+1) cylinders and as many spheres (n = 7: 4,200).
+    Rings,
+    /// SPD gears: n³ gears of 36 teeth, each two concave 144-sided faces and 144
+    /// rectangles, some of them glass, on a reflective floor (n = 4: 64 gears).
+    Gears,
 }
 
 impl Generator {
     /// How many primitives snell builds from the scene at `depth`.
     pub fn primitives(self, depth: u32) -> u64 {
+        let n = u64::from(depth);
         match self {
             Generator::Sphereflake => (9u64.pow(depth + 1) - 1) / 8 + 2,
             Generator::Tetra => 4u64.pow(depth + 1),
+            // Cylinders and spheres, and the wall's two triangles.
+            Generator::Rings => 2 * 5 * n * (n + 1) * (2 * n + 1) + 2,
+            // Per gear: 144 rectangles of two triangles and two 144-gons of 142; the
+            // floor's two.
+            Generator::Gears => n.pow(3) * (2 * 144 + 2 * 142) + 2,
+        }
+    }
+
+    /// The depth (the SPD's size factor for rings and gears) of the database as
+    /// Haines published it.
+    pub fn default_depth(self) -> u32 {
+        match self {
+            Generator::Sphereflake => 4,
+            Generator::Tetra => 6,
+            Generator::Rings => 7,
+            Generator::Gears => 4,
+        }
+    }
+
+    /// The deepest `snell generate` writes: about a million primitives or more.
+    pub fn max_depth(self) -> u32 {
+        match self {
+            Generator::Sphereflake => 7,
+            Generator::Tetra => 10,
+            Generator::Rings => 40,
+            Generator::Gears => 16,
         }
     }
 
@@ -29,6 +66,8 @@ impl Generator {
         match self {
             Generator::Sphereflake => sphereflake(depth),
             Generator::Tetra => tetra(depth),
+            Generator::Rings => rings(depth),
+            Generator::Gears => gears(depth),
         }
     }
 }
@@ -36,11 +75,218 @@ impl Generator {
 const HEADER_BACKGROUND: &str = "b 0.078 0.361 0.753\n";
 
 fn view(s: &mut String, from: DVec3, at: DVec3, up: DVec3) {
+    view_hither(s, from, at, up, 0.01);
+}
+
+fn view_hither(s: &mut String, from: DVec3, at: DVec3, up: DVec3, hither: f64) {
     let _ = writeln!(
         s,
-        "v\nfrom {} {} {}\nat {} {} {}\nup {} {} {}\nangle 45\nhither 0.01\nresolution 512 512",
+        "v\nfrom {} {} {}\nat {} {} {}\nup {} {} {}\nangle 45\nhither {hither}\nresolution 512 512",
         from.x, from.y, from.z, at.x, at.y, at.z, up.x, up.y, up.z
     );
+}
+
+/// The Phong exponent of the SPD's materials, whose highlights fall to half at 37°
+/// from the mirror direction: ln ½ / ln cos 37°.
+fn spd_phong() -> f64 {
+    0.5f64.ln() / 37f64.to_radians().cos().ln()
+}
+
+/// An NFF fill line: colour, K_D, K_S, Phong exponent, T, index of refraction.
+fn fill(s: &mut String, rgb: [f64; 3], kd: f64, ks: f64, phong: f64, t: f64, ior: f64) {
+    let _ = writeln!(s, "f {} {} {} {kd} {ks} {phong} {t} {ior}", rgb[0], rgb[1], rgb[2]);
+}
+
+fn polygon(s: &mut String, points: &[DVec3]) {
+    let _ = writeln!(s, "p {}", points.len());
+    for p in points {
+        let _ = writeln!(s, "{} {} {}", p.x, p.y, p.z);
+    }
+}
+
+/// `p` turned by `angle` about the z axis, counter-clockwise seen from +z.
+fn about_z(p: DVec3, angle: f64) -> DVec3 {
+    let (sin, cos) = angle.sin_cos();
+    DVec3::new(p.x * cos - p.y * sin, p.x * sin + p.y * cos, p.z)
+}
+
+/// `p` turned by `angle` about the x axis, counter-clockwise seen from +x.
+fn about_x(p: DVec3, angle: f64) -> DVec3 {
+    let (sin, cos) = angle.sin_cos();
+    DVec3::new(p.x, p.y * cos - p.z * sin, p.y * sin + p.z * cos)
+}
+
+/// Rings' object: the 30 points, five per ring, where its six pentagonal rings
+/// meet; the first ring lies in the xy plane, and each other is it tipped about x by
+/// the dihedral angle of a dodecahedron's faces, then turned about z by an odd
+/// tenth of a turn. Scaled so that rings of tubes of radius `tube` fit in the unit
+/// sphere.
+fn ring_points(tube: f64) -> [DVec3; 30] {
+    use std::f64::consts::PI;
+    let scale = 1.0 / (1.0 + tube);
+    let first: [DVec3; 5] = std::array::from_fn(|k| {
+        let a = k as f64 * 2.0 * PI / 5.0;
+        DVec3::new(a.cos(), a.sin(), 0.0) * scale
+    });
+    let dihedral = 2.0 * ((PI / 3.0).cos() / (PI / 5.0).sin()).acos();
+    std::array::from_fn(|i| {
+        let (ring, k) = (i / 5, i % 5);
+        if ring == 0 {
+            first[k]
+        } else {
+            let turn = PI * (2.0 * (ring - 1) as f64 + 1.0) / 5.0;
+            about_z(about_x(first[k], dihedral), turn)
+        }
+    })
+}
+
+fn rings(size: u32) -> String {
+    use std::f64::consts::PI;
+    let tube = 0.07412;
+    let spread = 1.0 / (PI / 8.0).sin();
+    let mut s = String::from(HEADER_BACKGROUND);
+    let from = DVec3::new(-1.0, -spread, 0.5);
+    view_hither(&mut s, from, from + DVec3::Y, DVec3::Z, 1.0);
+    for l in [[3.0, -spread, 3.0], [-4.0, -spread, 1.0], [2.0, -spread, -4.0]] {
+        let _ = writeln!(s, "l {} {} {}", l[0], l[1], l[2]);
+    }
+    // The white wall behind the pyramid, spanning the 45° view and 1% more.
+    fill(&mut s, [1.0; 3], 1.0, 0.0, 100000.0, 0.0, 0.0);
+    let wall_y = spread * (size as f64 + 1.0);
+    let half = 1.01 * (wall_y - from.y) * (PI / 8.0).tan();
+    let corner = |x: f64, z: f64| DVec3::new(from.x + x * half, wall_y, from.z + z * half);
+    polygon(
+        &mut s,
+        &[
+            corner(1.0, 1.0),
+            corner(-1.0, 1.0),
+            corner(-1.0, -1.0),
+            corner(1.0, -1.0),
+        ],
+    );
+    let colours = [
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 1.0, 1.0],
+        [1.0, 0.0, 1.0],
+        [1.0, 1.0, 0.0],
+    ];
+    let points = ring_points(tube);
+    for layer in 0..size {
+        for iz in 0..=layer {
+            for ix in 0..=layer {
+                let offset = DVec3::new(
+                    (2 * ix) as f64 - layer as f64,
+                    spread * (layer + 1) as f64,
+                    (2 * iz) as f64 - layer as f64,
+                );
+                for (i, p) in points.iter().enumerate() {
+                    let previous = if i % 5 == 0 {
+                        fill(&mut s, colours[i / 5], 0.5, 0.2, spd_phong(), 0.0, 0.0);
+                        i + 4
+                    } else {
+                        i - 1
+                    };
+                    let (a, b) = (*p + offset, points[previous] + offset);
+                    let _ = writeln!(s, "c\n{} {} {} {tube}\n{} {} {} {tube}", a.x, a.y, a.z, b.x, b.y, b.z);
+                    let _ = writeln!(s, "s {} {} {} {tube}", a.x, a.y, a.z);
+                }
+            }
+        }
+    }
+    s
+}
+
+/// One gear face's 144 points: four per tooth, two on the rim and two at the root.
+/// `tooth` is the angle per tooth, negative for the bottom face (wound the other way).
+fn gear_face(centre: DVec3, start: f64, tooth: f64, rim: DVec3, root: DVec3) -> Vec<DVec3> {
+    (0..GEAR_TEETH)
+        .flat_map(|k| {
+            let a = start + k as f64 * tooth;
+            [
+                about_z(rim, a - 0.19 * tooth),
+                about_z(rim, a + 0.19 * tooth),
+                about_z(root, a + 0.3 * tooth),
+                about_z(root, a + 0.7 * tooth),
+            ]
+        })
+        .map(|p| p + centre)
+        .collect()
+}
+
+const GEAR_TEETH: usize = 36;
+
+fn gears(size: u32) -> String {
+    use std::f64::consts::PI;
+    let n = size.max(1) as f64;
+    let mut s = String::from(HEADER_BACKGROUND);
+    view_hither(&mut s, DVec3::new(-1.1, -2.1, 2.6), DVec3::ZERO, DVec3::Z, 1.0);
+    for l in [
+        [2.0, 4.0, 4.0],
+        [-2.0, 4.0, 3.0],
+        [2.0, -2.5, 2.5],
+        [-1.0, -4.0, 2.0],
+        [-1.111, -2.121, 2.626],
+    ] {
+        let _ = writeln!(s, "l {} {} {}", l[0], l[1], l[2]);
+    }
+    // The floor, off-white and reflective.
+    fill(&mut s, [1.0, 0.85, 0.7], 0.3, 0.6, spd_phong(), 0.0, 0.0);
+    polygon(
+        &mut s,
+        &[
+            DVec3::new(2.0, 2.0, 0.0),
+            DVec3::new(-2.0, 2.0, 0.0),
+            DVec3::new(-2.0, -2.0, 0.0),
+            DVec3::new(2.0, -2.0, 0.0),
+        ],
+    );
+    // Gears meshing edge to edge: the teeth take the outer tenth of the radius.
+    let edge = 0.1;
+    let radius = 1.0 / (n - (n - 1.0) * edge / 2.0);
+    let first = DVec3::new(-1.0 + radius, -1.0 + radius, 1.0);
+    let step = DVec3::new(radius * (2.0 - edge), radius * (2.0 - edge), -1.0 / n);
+    let thickness = (0.1f64).min(1.0 / (2.0 * n));
+    let frac = |x: f64| x - x.trunc();
+    for iz in 0..size {
+        for iy in 0..size {
+            for ix in 0..size {
+                let centre = first + step * DVec3::new(ix as f64, iy as f64, iz as f64);
+                let c = [
+                    0.01 + frac((ix * 3 + iy * 2 + iz + 1) as f64 * 5.0 / 7.0),
+                    0.01 + frac((iy * 3 + iz * 2 + ix + 1) as f64 * 3.0 / 7.0),
+                    0.01 + frac((iz * 3 + ix * 2 + iy + 1) as f64 * 2.0 / 7.0),
+                ];
+                let m = c[0].max(c[1]).max(c[2]);
+                let c = c.map(|v| v / m);
+                if (ix * 4 + iy * 2 + iz) % 5 == 0 {
+                    fill(&mut s, c, 0.2, 0.0, 100000.0, 0.8, 1.1);
+                } else {
+                    fill(&mut s, c, 1.0, 0.0, 100000.0, 0.0, 0.0);
+                }
+                let start = PI * ((ix + iy + iz) % 2) as f64 / GEAR_TEETH as f64;
+                let tooth = 2.0 * PI / GEAR_TEETH as f64;
+                let (rim, root) = (0.995 * radius, (1.0 - edge) * radius);
+                let top = gear_face(centre, start, tooth, DVec3::X * rim, DVec3::X * root);
+                polygon(&mut s, &top);
+                let down = DVec3::Z * thickness;
+                for i in 0..top.len() {
+                    let next = top[(i + 1) % top.len()];
+                    polygon(&mut s, &[top[i], top[i] - down, next - down, next]);
+                }
+                let bottom = gear_face(
+                    centre,
+                    start,
+                    -tooth,
+                    DVec3::new(rim, 0.0, -thickness),
+                    DVec3::new(root, 0.0, -thickness),
+                );
+                polygon(&mut s, &bottom);
+            }
+        }
+    }
+    s
 }
 
 /// Two unit vectors perpendicular to `a` and to each other.

@@ -560,3 +560,107 @@ fn spd_mode_is_deterministic_across_threads() {
     }
     assert!(files[0] == files[1]);
 }
+
+/// How many lines of a generated NFF start each entity: spheres, cylinders and
+/// polygons of 4 and of 144 vertices.
+fn entity_counts(text: &str) -> [usize; 4] {
+    let mut counts = [0; 4];
+    for line in text.lines() {
+        match line {
+            _ if line.starts_with("s ") => counts[0] += 1,
+            "c" => counts[1] += 1,
+            "p 4" => counts[2] += 1,
+            "p 144" => counts[3] += 1,
+            _ => {}
+        }
+    }
+    counts
+}
+
+#[test]
+fn generated_rings_and_gears_have_haines_published_counts() {
+    use snell::generate::Generator;
+    // rings.c's table: 5n(n+1)(2n+1) spheres and as many cylinders, one wall.
+    for (n, each) in [(1, 30), (2, 150), (3, 420), (7, 4200)] {
+        let text = Generator::Rings.nff(n);
+        assert_eq!(entity_counts(&text), [each, each, 1, 0], "rings, size {n}");
+        let scene = nff(&text).unwrap();
+        assert_eq!(scene.accel.primitive_count() as u64, Generator::Rings.primitives(n));
+        assert_eq!(scene.lights.len(), 3);
+    }
+    // gears.c's table: n³ gears, 2n³ gear faces and 144 n³ rectangles (36 teeth),
+    // and the floor.
+    for (n, gears) in [(1, 1), (2, 8), (3, 27), (4, 64)] {
+        let text = Generator::Gears.nff(n);
+        assert_eq!(
+            entity_counts(&text),
+            [0, 0, 144 * gears + 1, 2 * gears],
+            "gears, size {n}"
+        );
+        let scene = nff(&text).unwrap();
+        assert_eq!(scene.accel.primitive_count() as u64, Generator::Gears.primitives(n));
+        assert_eq!(scene.lights.len(), 5);
+        // Every fifth gear is glass (T 0.8, index 1.1).
+        let glass = text
+            .lines()
+            .filter(|l| l.starts_with('f') && l.ends_with(" 0.8 1.1"))
+            .count();
+        assert_eq!(
+            glass,
+            (0..n)
+                .flat_map(|z| (0..n).flat_map(move |y| (0..n).map(move |x| (x * 4 + y * 2 + z) % 5)))
+                .filter(|r| *r == 0)
+                .count()
+        );
+        assert!(glass > 0);
+    }
+    assert_eq!(Generator::Rings.default_depth(), 7);
+    assert_eq!(Generator::Gears.default_depth(), 4);
+}
+
+#[test]
+fn a_ring_object_is_the_edge_midpoints_of_a_dodecahedron() {
+    // The 30 sphere centres of one object (size 1) are the vertices of an
+    // icosidodecahedron, the dodecahedron's edge midpoints: 30 distinct points on one
+    // sphere, symmetric through its centre, each with four nearest neighbours at the
+    // circumradius over the golden ratio.
+    let text = snell::generate::Generator::Rings.nff(1);
+    let centres: Vec<glam::DVec3> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("s "))
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            glam::DVec3::new(v[0], v[1], v[2])
+        })
+        .collect();
+    assert_eq!(centres.len(), 30);
+    let centre = centres.iter().sum::<glam::DVec3>() / 30.0;
+    let radius = 1.0 / (1.0 + 0.07412);
+    let phi = (1.0 + 5f64.sqrt()) / 2.0;
+    for (i, p) in centres.iter().enumerate() {
+        assert!(
+            ((*p - centre).length() - radius).abs() < 1e-12,
+            "point {i} off the sphere"
+        );
+        let mirror = 2.0 * centre - *p;
+        assert!(
+            centres.iter().any(|q| (*q - mirror).length() < 1e-12),
+            "point {i} has no opposite"
+        );
+        let mut d: Vec<f64> = centres
+            .iter()
+            .map(|q| (*q - *p).length())
+            .filter(|d| *d > 1e-9)
+            .collect();
+        assert_eq!(d.len(), 29, "point {i} repeated");
+        d.sort_by(f64::total_cmp);
+        for k in 0..4 {
+            assert!(
+                (d[k] - radius / phi).abs() < 1e-12,
+                "point {i}: neighbour {k} at {}",
+                d[k]
+            );
+        }
+        assert!(d[4] > radius / phi * 1.1, "point {i} has a fifth nearest neighbour");
+    }
+}

@@ -10,31 +10,33 @@ pub struct GenerateArgs {
     /// Which scene.
     #[arg(value_enum)]
     pub kind: Generator,
-    /// Recursion depth: sphereflake 0–7, tetra 0–10.
+    /// Recursion depth (sphereflake 0–7, tetra 0–10), or the SPD size factor (rings
+    /// 1–40, gears 1–16) [default: the size Haines published: 4, 6, 7 and 4]
     #[arg(long)]
-    pub depth: u32,
+    pub depth: Option<u32>,
     /// Where to write the NFF file [default: standard output].
     #[arg(short, long, value_name = "OUT.nff")]
     pub output: Option<PathBuf>,
 }
 
 pub fn run(args: &GenerateArgs) -> Result<()> {
-    let max = match args.kind {
-        Generator::Sphereflake => 7,
-        Generator::Tetra => 10,
-    };
-    if args.depth > max {
+    let max = args.kind.max_depth();
+    let depth = args.depth.unwrap_or(args.kind.default_depth());
+    if depth > max {
         bail!(
-            "--depth {} is too deep for {:?}: at most {max} ({} primitives)",
-            args.depth,
+            "--depth {depth} is too deep for {:?}: at most {max} ({} primitives)",
             args.kind,
             args.kind.primitives(max)
         );
     }
+    let least = u32::from(matches!(args.kind, Generator::Rings | Generator::Gears));
+    if depth < least {
+        bail!("--depth 0 makes no {:?}: the size factor is at least 1", args.kind);
+    }
     if let Some(out) = &args.output {
         check_outputs(&[Target { flag: "-o", path: out }], &[])?;
     }
-    let text = args.kind.nff(args.depth);
+    let text = args.kind.nff(depth);
     match &args.output {
         None => super::print_stdout(&text)?,
         Some(out) => write_text_atomically(out, &text)?,
