@@ -654,12 +654,8 @@ fn a_ring_object_is_the_edge_midpoints_of_a_dodecahedron() {
             .collect();
         assert_eq!(d.len(), 29, "point {i} repeated");
         d.sort_by(f64::total_cmp);
-        for k in 0..4 {
-            assert!(
-                (d[k] - radius / phi).abs() < 1e-12,
-                "point {i}: neighbour {k} at {}",
-                d[k]
-            );
+        for (k, dk) in d.iter().take(4).enumerate() {
+            assert!((dk - radius / phi).abs() < 1e-12, "point {i}: neighbour {k} at {dk}");
         }
         assert!(d[4] > radius / phi * 1.1, "point {i} has a fifth nearest neighbour");
     }
