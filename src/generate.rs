@@ -3,7 +3,7 @@
 //! the scaling benchmark (docs/spd.md) renders from about 10³ to 10⁶ primitives; and
 //! two SPD databases that ../shared does not carry, rings and gears, built to the
 //! scene descriptions of Haines' `rings.c` and `gears.c` (the view, lights,
-//! materials and geometry those programs define; data/spd/README.md).
+//! materials and geometry those programs define; data/README.md names the source).
 
 use glam::DVec3;
 use std::fmt::Write;

@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Where snell's trace time goes on the SPD scenes: BVH traversal, primitive tests, shading.
 
+The five SPD scenes of ../shared, and rings and gears from `snell generate`.
+
 Usage: python3 tests/bench/breakdown.py [--spd DIR] [--out docs/breakdown.md]
 
 Renders each SPD scene in --spd mode under `perf record` (installing the Debian
@@ -31,6 +33,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENES = ["balls", "mount", "teapot", "tetra", "tree"]
+# SPD databases ../shared does not carry, written by `snell generate` at their
+# published size.
+GENERATED = ["rings", "gears"]
 TRAVERSAL = ("snell::accel::closest_hit", "snell::accel::shadow", "snell::accel::wide::", "snell::accel::Accel::")
 TESTS = (
     "Sphere::crossings",
@@ -62,12 +67,15 @@ def main():
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        for scene in SCENES:
+        for scene in GENERATED:
+            subprocess.run([snell, "generate", scene, "-o", str(work / f"{scene}.nff")], check=True)
+        for scene in SCENES + GENERATED:
+            nff = (work if scene in GENERATED else args.spd) / f"{scene}.nff"
             data = work / "perf.data"
             stats = work / "stats.json"
             subprocess.run(
                 ["perf", "record", "-q", "-F", "10000", "-o", str(data), "--", snell, "render",
-                 str(args.spd / f"{scene}.nff"), "--spd", "--quiet", "-o", str(work / "o.exr"),
+                 str(nff), "--spd", "--quiet", "-o", str(work / "o.exr"),
                  "--stats-json", str(stats)],
                 check=True, stderr=subprocess.DEVNULL,
             )

@@ -1,11 +1,14 @@
 #!/usr/bin/env python3
-"""snell against POV-Ray 3.7 on the five SPD scenes, side by side.
+"""snell against POV-Ray 3.7 on the SPD scenes, side by side.
 
 Usage: python3 tests/bench/povray.py [--runs N] [--spd DIR] [--out docs/povray.md]
 
 What it does, from a clean checkout:
 - installs povray (Debian package) when it is missing;
 - builds snell in release mode;
+- takes the five SPD scenes of ../shared, and writes two more SPD databases at
+  their published sizes with `snell generate` (rings: 4,200 cylinders and 4,200
+  spheres; gears: 64 gears of concave 144-gons and rectangles, some of glass);
 - converts each NFF scene with snell's own converter (`snell pov`, src/pov.rs);
 - renders each scene N times (default 3) with both renderers, alternating, at the
   same settings: 512x512, no antialiasing, max depth 5, no adaptive cutoff, both
@@ -15,7 +18,7 @@ What it does, from a clean checkout:
 - reports the median of each time: parse (snell: reading the file plus building the
   BVH; POV-Ray: its parse plus bounding time), trace, and total wall-clock time of
   the process, and the ratios POV-Ray / snell;
-- runs snell once more on one thread, for the speed-up of the second core;
+- runs snell on one thread in each round too, for the speed-up of the second core;
 - compares the ray counts: snell's --stats against POV-Ray's own statistics
   (`+GS`: rays, shadow ray tests, reflected and refracted rays);
 - writes the tables, with the date and the machine, to docs/povray.md.
@@ -39,6 +42,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENES = ["balls", "mount", "teapot", "tetra", "tree"]
+# SPD databases ../shared does not carry, written by `snell generate` at their
+# published size.
+GENERATED = ["rings", "gears"]
 
 
 def ensure_povray():
@@ -147,14 +153,18 @@ def main():
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        for scene in SCENES:
-            nff = args.spd / f"{scene}.nff"
+        for scene in GENERATED:
+            subprocess.run([snell, "generate", scene, "-o", str(work / f"{scene}.nff")], check=True)
+        for scene in SCENES + GENERATED:
+            nff = (work if scene in GENERATED else args.spd) / f"{scene}.nff"
             pov = work / f"{scene}.pov"
             subprocess.run([snell, "pov", str(nff), "-o", str(pov)], check=True)
-            sn, pv = [], []
+            sn, pv, one = [], [], []
             for _ in range(args.runs):
                 sn.append(run_snell(snell, nff, work))
                 pv.append(run_povray(pov, work))
+                # One thread, in the same rounds, so that both see the same load.
+                one.append(run_snell(snell, nff, work, threads=1)["trace"])
             med = lambda runs, k: statistics.median(r[k] for r in runs)
             row = {"scene": scene}
             for k in ("parse", "trace", "total"):
@@ -162,7 +172,6 @@ def main():
                 row["pov_" + k] = med(pv, k)
             row["rays"] = sn[0]["rays"]
             row["mrays"] = row["rays"] / row["snell_trace"] / 1e6
-            one = [run_snell(snell, nff, work, threads=1)["trace"] for _ in range(args.runs)]
             row["speedup"] = statistics.median(one) / row["snell_trace"]
             row["snell_stats"] = sn[0]["stats"]
             row["pov_counts"] = pv[0]
@@ -178,6 +187,9 @@ def main():
     ratio = lambda a, b: f"{a / b:.1f}×" if b > 0 else "–"
     lines = [
         "# snell against POV-Ray 3.7 on the SPD scenes",
+        "",
+        "The five SPD scenes of ../shared, and rings and gears written by `snell generate` "
+        "at the size Haines published (src/generate.rs).",
         "",
         "Written by `python3 tests/bench/povray.py` "
         f"(median of {args.runs} alternating runs per renderer and scene).",
