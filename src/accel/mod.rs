@@ -176,6 +176,8 @@ impl Accel {
             params.search_depth_threshold,
         );
         ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+        // obvhs's compressed nodes hold at most three primitives per leaf (it panics
+        // on four), so leaves stay at three though a triangle leaf has four lanes.
         let cwbvh = bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), true, false);
         // Lay the primitives out in leaf order so a leaf index is a primitive index.
         let first = self.prims.len();
