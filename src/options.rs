@@ -71,7 +71,7 @@ pub struct RenderOptions {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_SPP as i64))]
     #[serde(default, deserialize_with = "in_range::<_, 1, { MAX_SPP as u64 }>")]
     pub spp: Option<u32>,
-    /// Wavelengths per camera ray, 1 to 32 [default: the scene's, else 32, or 16 if the scene disperses].
+    /// Wavelengths per camera ray, 1 to 32, carried in the narrowest of 4, 8, 16 or 32 lanes that holds them [default: the scene's, else 32, or 16 if the scene disperses].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_WAVELENGTHS as i64))]
     #[serde(default, deserialize_with = "in_range::<_, 1, { MAX_WAVELENGTHS as u64 }>")]
     pub wavelengths: Option<u32>,
