@@ -293,13 +293,16 @@ fn farm_renders_on_slurm_merge_bit_identical_and_resume_after_a_cancel() {
 
     // A cancelled tile: the merge cannot run; resume renders just that tile, same bits
     let out = w.join("cancel.exr");
+    // Slow enough (about 2 s a tile on one core) that tile 1 is seen running and
+    // is cancelled before it ends: at spp 64 a tile took 0.13 s, and once the
+    // renderer got faster it sometimes finished between two polls.
     let slow = [
         "--width",
         "96",
         "--height",
         "64",
         "--spp",
-        "64",
+        "1024",
         "--aov",
         "Z,N,objectId",
         "--cryptomatte",

@@ -234,3 +234,79 @@ fn degenerate_rays_end() {
         .unwrap();
     assert_eq!(hit.t, 5.0);
 }
+
+/// A ray spawned from a triangle never meets that triangle again, so skipping it
+/// (`closest_hit_from`, `shadow_from`) changes no hit: from 20,000 hits per scale on
+/// a soup of triangles and spheres, rays leave each hit point in random directions
+/// to both sides (reflected and transmitted, as the integrator spawns them), and the
+/// walks with and without the skip agree bit for bit. The skip is real: skipping the
+/// triangle a ray does hit loses that hit.
+#[test]
+fn rays_from_a_triangle_find_the_same_hits_without_testing_it() {
+    use snell::geometry::{NO_PRIM, spawn_origin};
+    let mut rng = SampleRng::new(13, 0, 0);
+    for scale in [1e-6, 1.0, 1e3, 1e9] {
+        let at = DVec3::new(-0.1, 0.4, 0.2) * scale;
+        let (accel, shapes) = soup(&mut rng, 2000, scale, at);
+        let (mut from_triangles, mut lost) = (0, 0);
+        for _ in 0..20_000 {
+            let o = point(&mut rng, scale * 1.6, at - DVec3::splat(scale * 0.3)).as_vec3a();
+            let ray = Ray::new(o, direction(&mut rng).as_vec3a());
+            let Some(hit) = accel.closest_hit(&ray, f32::INFINITY) else {
+                continue;
+            };
+            let triangle = matches!(shapes[hit.material as usize], Shape::Triangle(_));
+            assert_eq!(
+                hit.prim != NO_PRIM,
+                triangle,
+                "scale {scale}: prim set on a sphere, or not on a triangle"
+            );
+            if !triangle {
+                continue;
+            }
+            from_triangles += 1;
+            // The skip removes the triangle the camera ray hit.
+            let skipped = accel.closest_hit_from(&ray, f32::INFINITY, hit.prim, &mut Default::default());
+            assert!(
+                skipped.is_none_or(|h| h.prim != hit.prim),
+                "scale {scale}: the skipped triangle was hit"
+            );
+            lost += skipped.is_none_or(|h| h.t != hit.t) as usize;
+            for _ in 0..2 {
+                let d = direction(&mut rng).as_vec3a();
+                let ng = if d.dot(hit.ng) > 0.0 { hit.ng } else { -hit.ng };
+                let child = Ray::new(spawn_origin(hit.p, hit.p_error, ng, d), d);
+                let plain = accel.closest_hit(&child, f32::INFINITY);
+                let from = accel.closest_hit_from(&child, f32::INFINITY, hit.prim, &mut Default::default());
+                let key = |h: Option<snell::geometry::SurfaceHit>| h.map(|h| (h.t.to_bits(), h.prim, h.material));
+                assert_eq!(key(plain), key(from), "scale {scale}: a spawned ray's hit changed");
+                assert!(
+                    plain.is_none_or(|h| h.prim != hit.prim),
+                    "scale {scale}: a spawned ray hit its own triangle"
+                );
+                let tmax = (scale * 0.5) as f32;
+                let count = |from: u32| {
+                    let mut n = 0;
+                    let reached = accel.shadow_from(&child, tmax, from, &mut Default::default(), |_, _| {
+                        n += 1;
+                        Crossing::Continue
+                    });
+                    (reached, n)
+                };
+                assert_eq!(
+                    count(NO_PRIM),
+                    count(hit.prim),
+                    "scale {scale}: a spawned shadow ray's crossings changed"
+                );
+            }
+        }
+        assert!(
+            from_triangles > 2000,
+            "scale {scale}: {from_triangles} hits on triangles"
+        );
+        assert!(
+            lost * 2 > from_triangles,
+            "scale {scale}: the skip lost only {lost} hits"
+        );
+    }
+}

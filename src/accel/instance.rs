@@ -67,6 +67,8 @@ impl Instance {
             p_error,
             ng: self.space.normal(h.ng),
             ns: self.space.normal(h.ns),
+            // The prototype's triangles are not the scene's: nothing to skip.
+            prim: crate::geometry::NO_PRIM,
             ..h
         })
     }

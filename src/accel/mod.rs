@@ -13,7 +13,7 @@
 //! watertight triangle test, the analytic sphere and cone).
 
 use crate::geometry::{
-    Cross, Geometry, Hit, Primitive, Ray, SurfaceHit, TestRay, TriangleHit, VertexAttributes, gamma,
+    Cross, Geometry, Hit, NO_PRIM, Primitive, Ray, SurfaceHit, TestRay, TriangleHit, VertexAttributes, gamma,
 };
 use crate::stats::RayCounts;
 use glam::Vec3A;
@@ -235,7 +235,17 @@ impl Accel {
     /// [`Accel::closest_hit`], adding the node visits and primitive tests to `counts`.
     #[inline]
     pub fn closest_hit_counted(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<SurfaceHit> {
-        closest_hit(self, ray, tmax, counts)
+        closest_hit(self, ray, tmax, NO_PRIM, counts)
+    }
+
+    /// [`Accel::closest_hit_counted`] for a ray spawned from a surface that
+    /// [`SurfaceHit::prim`] says is the flat primitive `from`: that primitive is not
+    /// tested. A ray leaving a plane never meets it again, so the hits are the same,
+    /// without the undecided, near-zero distances to the ray's own origin that the
+    /// watertight test hands to its f64 fallback.
+    #[inline]
+    pub fn closest_hit_from(&self, ray: &Ray, tmax: f32, from: u32, counts: &mut RayCounts) -> Option<SurfaceHit> {
+        closest_hit(self, ray, tmax, from, counts)
     }
 
     /// Walk every surface crossing in `(0, tmax)` in no particular order, calling
@@ -247,13 +257,27 @@ impl Accel {
         ray: &Ray,
         tmax: f32,
         counts: &mut RayCounts,
+        visit: impl FnMut(u32, Cross) -> Crossing,
+    ) -> bool {
+        self.shadow_from(ray, tmax, NO_PRIM, counts, visit)
+    }
+
+    /// [`Accel::shadow`] for a ray spawned from the flat primitive `from`
+    /// ([`SurfaceHit::prim`]), which is not tested ([`Accel::closest_hit_from`]).
+    #[inline]
+    pub fn shadow_from(
+        &self,
+        ray: &Ray,
+        tmax: f32,
+        from: u32,
+        counts: &mut RayCounts,
         mut visit: impl FnMut(u32, Cross) -> Crossing,
     ) -> bool {
         let mut each = |m: u32, c: Cross| match visit(m, c) {
             Crossing::Continue => ControlFlow::Continue(()),
             Crossing::Stop => ControlFlow::Break(()),
         };
-        shadow(self, ray, tmax, counts, &mut each)
+        shadow(self, ray, tmax, from, counts, &mut each)
     }
 
     /// The closest-hit walk: every primitive whose box the ray enters before `tmax`,
@@ -350,11 +374,14 @@ fn split_outliers(prims: Vec<Item>) -> (Vec<Item>, Vec<Item>) {
 // the SPD scenes; see docs/benchmarks.md.)
 
 #[inline(never)]
-fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<SurfaceHit> {
+fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayCounts) -> Option<SurfaceHit> {
     let r = TestRay::new(ray);
     let mut best: Option<(usize, Hit)> = None;
     let mut inner = RayCounts::default();
     accel.walk_closest(&r, tmax, counts, |id, decided, tmax| {
+        if id as u32 == from {
+            return;
+        }
         let hit = match decided {
             Some(h) => Some(Hit::At { t: h.t, local: h.b }),
             None => accel.prims[id].intersect(&r, *tmax, &mut inner),
@@ -369,6 +396,9 @@ fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> O
     let (id, h) = best?;
     let mut hit = accel.prims[id].surface(&r, &h, &accel.attributes);
     hit.object = accel.objects[id];
+    if matches!(accel.prims[id], Primitive::Triangle(_)) {
+        hit.prim = id as u32;
+    }
     Some(hit)
 }
 
@@ -377,12 +407,14 @@ fn shadow(
     accel: &Accel,
     ray: &Ray,
     tmax: f32,
+    from: u32,
     counts: &mut RayCounts,
     each: &mut dyn FnMut(u32, Cross) -> ControlFlow<()>,
 ) -> bool {
     let r = TestRay::new(ray);
     let mut inner = RayCounts::default();
     let walked = accel.walk_any(&r, tmax, counts, |id, decided| match decided {
+        _ if id as u32 == from => ControlFlow::Continue(()),
         Some((material, cross)) => each(material, cross),
         None => accel.prims[id].crossings(&r, tmax, &accel.attributes, &mut inner, each),
     });

@@ -151,6 +151,7 @@ impl Cone {
             uv: glam::Vec2::new(u as f32, (z / self.height) as f32),
             material: self.material,
             object: 0,
+            prim: super::NO_PRIM,
         }
     }
 

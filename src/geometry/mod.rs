@@ -68,7 +68,15 @@ pub struct SurfaceHit {
     pub material: u32,
     /// Index into the scene's objects (set by the BVH, 0 from a shape alone).
     pub object: u32,
+    /// The flat primitive hit (a triangle of the scene's own BVH, not of an
+    /// instance), which a ray leaving this point can never meet again: the BVH walks
+    /// of rays spawned here skip it. [`NO_PRIM`] for every other surface.
+    pub prim: u32,
 }
+
+/// No primitive: what [`SurfaceHit::prim`] holds for curved surfaces and instances,
+/// and what a camera ray skips.
+pub const NO_PRIM: u32 = u32::MAX;
 
 /// One place where a ray crosses a surface: the distance, and whether the ray goes
 /// in there (against the outward normal).

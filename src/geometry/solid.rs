@@ -138,6 +138,7 @@ impl Solid {
             uv,
             material: self.material,
             object: 0,
+            prim: super::NO_PRIM,
         }
     }
 

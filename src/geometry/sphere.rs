@@ -160,6 +160,7 @@ impl Sphere {
             uv: sphere_uv(n_local),
             material: self.material,
             object: 0,
+            prim: super::NO_PRIM,
         }
     }
 

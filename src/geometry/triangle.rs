@@ -205,6 +205,7 @@ impl Triangle {
             uv,
             material: self.material,
             object: 0,
+            prim: super::NO_PRIM,
         }
     }
 

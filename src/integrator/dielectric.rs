@@ -250,7 +250,14 @@ impl Integrator<'_> {
     ) -> SampledSpectrum<N> {
         let origin = spawn_origin(at.hit.p, at.hit.p_error, at.ng, dir);
         cx.counts.refraction += 1;
-        self.trace(&Ray::new(origin, dir), depth + 1, beta, interface.media, cx)
+        self.trace(
+            &Ray::new(origin, dir),
+            at.hit.prim,
+            depth + 1,
+            beta,
+            interface.media,
+            cx,
+        )
     }
 }
 
