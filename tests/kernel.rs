@@ -235,55 +235,64 @@ fn degenerate_rays_end() {
     assert_eq!(hit.t, 5.0);
 }
 
-/// A ray spawned from a triangle never meets that triangle again, so skipping it
-/// (`closest_hit_from`, `shadow_from`) changes no hit: from 20,000 hits per scale on
+/// A ray spawned from a triangle never meets that triangle again, nor a ray leaving
+/// a sphere outward that sphere, so skipping it (`SurfaceHit::leaving`,
+/// `closest_hit_from`, `shadow_from`) changes no hit: from 20,000 hits per scale on
 /// a soup of triangles and spheres, rays leave each hit point in random directions
 /// to both sides (reflected and transmitted, as the integrator spawns them), and the
-/// walks with and without the skip agree bit for bit. The skip is real: skipping the
-/// triangle a ray does hit loses that hit.
+/// walks with and without the skip agree bit for bit. A ray leaving a sphere inward
+/// skips nothing and still finds its far side. The skip is real: skipping the
+/// primitive a ray does hit loses that hit.
 #[test]
-fn rays_from_a_triangle_find_the_same_hits_without_testing_it() {
-    use snell::geometry::{NO_PRIM, spawn_origin};
+fn rays_leaving_a_primitive_find_the_same_hits_without_testing_it() {
+    use snell::geometry::{NO_PRIM, SurfaceHit, spawn_origin};
     let mut rng = SampleRng::new(13, 0, 0);
+    let key = |h: Option<SurfaceHit>| h.map(|h| (h.t.to_bits(), h.prim, h.material));
     for scale in [1e-6, 1.0, 1e3, 1e9] {
         let at = DVec3::new(-0.1, 0.4, 0.2) * scale;
-        let (accel, shapes) = soup(&mut rng, 2000, scale, at);
-        let (mut from_triangles, mut lost) = (0, 0);
+        let (accel, _) = soup(&mut rng, 2000, scale, at);
+        let (mut hits, mut spheres, mut inward, mut lost) = (0, 0, 0, 0);
         for _ in 0..20_000 {
             let o = point(&mut rng, scale * 1.6, at - DVec3::splat(scale * 0.3)).as_vec3a();
             let ray = Ray::new(o, direction(&mut rng).as_vec3a());
             let Some(hit) = accel.closest_hit(&ray, f32::INFINITY) else {
                 continue;
             };
-            let triangle = matches!(shapes[hit.material as usize], Shape::Triangle(_));
-            assert_eq!(
-                hit.prim != NO_PRIM,
-                triangle,
-                "scale {scale}: prim set on a sphere, or not on a triangle"
-            );
-            if !triangle {
-                continue;
-            }
-            from_triangles += 1;
-            // The skip removes the triangle the camera ray hit.
+            assert_ne!(hit.prim, NO_PRIM, "scale {scale}: no primitive on a hit");
+            hits += 1;
+            spheres += hit.convex as usize;
+            // The skip removes the primitive the ray hit.
             let skipped = accel.closest_hit_from(&ray, f32::INFINITY, hit.prim, &mut Default::default());
             assert!(
                 skipped.is_none_or(|h| h.prim != hit.prim),
-                "scale {scale}: the skipped triangle was hit"
+                "scale {scale}: the skipped primitive was hit"
             );
             lost += skipped.is_none_or(|h| h.t != hit.t) as usize;
             for _ in 0..2 {
                 let d = direction(&mut rng).as_vec3a();
                 let ng = if d.dot(hit.ng) > 0.0 { hit.ng } else { -hit.ng };
                 let child = Ray::new(spawn_origin(hit.p, hit.p_error, ng, d), d);
+                let skip = hit.leaving(d);
                 let plain = accel.closest_hit(&child, f32::INFINITY);
-                let from = accel.closest_hit_from(&child, f32::INFINITY, hit.prim, &mut Default::default());
-                let key = |h: Option<snell::geometry::SurfaceHit>| h.map(|h| (h.t.to_bits(), h.prim, h.material));
+                let from = accel.closest_hit_from(&child, f32::INFINITY, skip, &mut Default::default());
                 assert_eq!(key(plain), key(from), "scale {scale}: a spawned ray's hit changed");
-                assert!(
-                    plain.is_none_or(|h| h.prim != hit.prim),
-                    "scale {scale}: a spawned ray hit its own triangle"
-                );
+                if hit.convex && d.dot(hit.ng) < 0.0 {
+                    // Into the sphere: nothing skipped, and the far side found.
+                    assert_eq!(skip, NO_PRIM);
+                    let mut far_side = false;
+                    accel.shadow_from(&child, f32::INFINITY, skip, &mut Default::default(), |m, _| {
+                        far_side |= m == hit.material;
+                        Crossing::Continue
+                    });
+                    assert!(far_side, "scale {scale}: a ray into a sphere missed its far side");
+                    inward += 1;
+                } else {
+                    assert_eq!(skip, hit.prim);
+                    assert!(
+                        plain.is_none_or(|h| h.prim != hit.prim),
+                        "scale {scale}: a spawned ray met what it left"
+                    );
+                }
                 let tmax = (scale * 0.5) as f32;
                 let count = |from: u32| {
                     let mut n = 0;
@@ -295,18 +304,79 @@ fn rays_from_a_triangle_find_the_same_hits_without_testing_it() {
                 };
                 assert_eq!(
                     count(NO_PRIM),
-                    count(hit.prim),
+                    count(skip),
                     "scale {scale}: a spawned shadow ray's crossings changed"
                 );
             }
         }
         assert!(
-            from_triangles > 2000,
-            "scale {scale}: {from_triangles} hits on triangles"
+            hits > 2000 && spheres > 200 && inward > 100,
+            "scale {scale}: {hits} hits, {spheres} on spheres, {inward} rays into them"
         );
+        assert!(lost * 2 > hits, "scale {scale}: the skip lost only {lost} hits");
+    }
+}
+
+/// The same for open cones and cylinders (NFF's `c`): a ray leaving one outward
+/// skips it and finds the same hits; a ray leaving into the tube skips nothing and
+/// may meet its other side.
+#[test]
+fn rays_leaving_a_cone_find_the_same_hits_without_testing_it() {
+    use snell::geometry::{Cone, NO_PRIM, SurfaceHit, spawn_origin};
+    let mut rng = SampleRng::new(17, 0, 0);
+    let key = |h: Option<SurfaceHit>| h.map(|h| (h.t.to_bits(), h.prim, h.material));
+    for scale in [1e-4, 1.0, 1e5] {
+        let mut g = Geometry::default();
+        for i in 0..400 {
+            let base = point(&mut rng, scale, DVec3::ZERO).as_vec3a();
+            let apex = base + (direction(&mut rng) * scale * 0.2).as_vec3a();
+            let (rb, ra) = (rng.uniform() * 0.05, rng.uniform() * 0.05);
+            let (rb, ra) = (
+                (rb as f64 * scale) as f32,
+                if i % 2 == 0 { (ra as f64 * scale) as f32 } else { 0.0 },
+            );
+            if let Some(c) = Cone::new(base, rb, apex, ra.max(rb * 0.1), false, i) {
+                g.prims.push(Primitive::Cone(Box::new(c)));
+            }
+        }
+        let accel = Accel::build(g);
+        let (mut hits, mut inward) = (0, 0);
+        for _ in 0..20_000 {
+            let o = point(&mut rng, scale * 1.4, DVec3::splat(-0.2 * scale)).as_vec3a();
+            let ray = Ray::new(o, direction(&mut rng).as_vec3a());
+            let Some(hit) = accel.closest_hit(&ray, f32::INFINITY) else {
+                continue;
+            };
+            assert!(hit.convex && hit.prim != NO_PRIM);
+            hits += 1;
+            for _ in 0..2 {
+                let d = direction(&mut rng).as_vec3a();
+                let ng = if d.dot(hit.ng) > 0.0 { hit.ng } else { -hit.ng };
+                let child = Ray::new(spawn_origin(hit.p, hit.p_error, ng, d), d);
+                let skip = hit.leaving(d);
+                assert_eq!(skip == NO_PRIM, d.dot(hit.ng) <= 0.0);
+                inward += (skip == NO_PRIM) as usize;
+                let plain = accel.closest_hit(&child, f32::INFINITY);
+                let from = accel.closest_hit_from(&child, f32::INFINITY, skip, &mut Default::default());
+                assert_eq!(key(plain), key(from), "scale {scale}: a spawned ray's hit changed");
+                let count = |from: u32| {
+                    let mut n = 0;
+                    let reached = accel.shadow_from(&child, scale as f32, from, &mut Default::default(), |_, _| {
+                        n += 1;
+                        Crossing::Continue
+                    });
+                    (reached, n)
+                };
+                assert_eq!(
+                    count(NO_PRIM),
+                    count(skip),
+                    "scale {scale}: a spawned shadow ray's crossings changed"
+                );
+            }
+        }
         assert!(
-            lost * 2 > from_triangles,
-            "scale {scale}: the skip lost only {lost} hits"
+            hits > 1000 && inward > 300,
+            "scale {scale}: {hits} hits, {inward} rays into the tubes"
         );
     }
 }

@@ -69,6 +69,7 @@ impl Instance {
             ns: self.space.normal(h.ns),
             // The prototype's triangles are not the scene's: nothing to skip.
             prim: crate::geometry::NO_PRIM,
+            convex: false,
             ..h
         })
     }

@@ -238,11 +238,12 @@ impl Accel {
         closest_hit(self, ray, tmax, NO_PRIM, counts)
     }
 
-    /// [`Accel::closest_hit_counted`] for a ray spawned from a surface that
-    /// [`SurfaceHit::prim`] says is the flat primitive `from`: that primitive is not
-    /// tested. A ray leaving a plane never meets it again, so the hits are the same,
-    /// without the undecided, near-zero distances to the ray's own origin that the
-    /// watertight test hands to its f64 fallback.
+    /// [`Accel::closest_hit_counted`] for a ray spawned from a surface, `from` being
+    /// the primitive it leaves and cannot meet again ([`SurfaceHit::leaving`]: a
+    /// triangle, or a sphere the ray leaves outward): that primitive is not tested.
+    /// The hits are the same, without the near-zero distances to the ray's own
+    /// origin that the watertight test hands to its f64 fallback, and without the
+    /// sphere's quadratic.
     #[inline]
     pub fn closest_hit_from(&self, ray: &Ray, tmax: f32, from: u32, counts: &mut RayCounts) -> Option<SurfaceHit> {
         closest_hit(self, ray, tmax, from, counts)
@@ -262,8 +263,8 @@ impl Accel {
         self.shadow_from(ray, tmax, NO_PRIM, counts, visit)
     }
 
-    /// [`Accel::shadow`] for a ray spawned from the flat primitive `from`
-    /// ([`SurfaceHit::prim`]), which is not tested ([`Accel::closest_hit_from`]).
+    /// [`Accel::shadow`] for a ray spawned from the primitive `from`
+    /// ([`SurfaceHit::leaving`]), which is not tested ([`Accel::closest_hit_from`]).
     #[inline]
     pub fn shadow_from(
         &self,
@@ -396,8 +397,12 @@ fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayC
     let (id, h) = best?;
     let mut hit = accel.prims[id].surface(&r, &h, &accel.attributes);
     hit.object = accel.objects[id];
-    if matches!(accel.prims[id], Primitive::Triangle(_)) {
-        hit.prim = id as u32;
+    match &accel.prims[id] {
+        Primitive::Triangle(_) => hit.prim = id as u32,
+        // A sphere, or a cone's lateral surface (one nappe: NFF refuses radii of mixed
+        // sign), bounds a convex solid, which a ray leaving outward never re-enters.
+        Primitive::Sphere(_) | Primitive::Cone(_) => (hit.prim, hit.convex) = (id as u32, true),
+        _ => {}
     }
     Some(hit)
 }

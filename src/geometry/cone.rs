@@ -152,6 +152,7 @@ impl Cone {
             material: self.material,
             object: 0,
             prim: super::NO_PRIM,
+            convex: false,
         }
     }
 

@@ -68,10 +68,28 @@ pub struct SurfaceHit {
     pub material: u32,
     /// Index into the scene's objects (set by the BVH, 0 from a shape alone).
     pub object: u32,
-    /// The flat primitive hit (a triangle of the scene's own BVH, not of an
-    /// instance), which a ray leaving this point can never meet again: the BVH walks
-    /// of rays spawned here skip it. [`NO_PRIM`] for every other surface.
+    /// The primitive hit, when it is a triangle, a sphere or a cone of the scene's
+    /// own BVH (not of an instance), for [`SurfaceHit::leaving`]; [`NO_PRIM`]
+    /// otherwise.
     pub prim: u32,
+    /// Whether that primitive is part of a convex solid's boundary (a sphere, a
+    /// cone's side), which a ray meets again only if it leaves into the solid; a
+    /// triangle's plane is met by a ray leaving it nowhere else.
+    pub convex: bool,
+}
+
+impl SurfaceHit {
+    /// The primitive that a ray spawned here in direction `d` can never meet again,
+    /// and whose test its BVH walks may skip: the triangle, or the sphere or cone
+    /// when `d` leaves it (along the outward normal); [`NO_PRIM`] when there is none.
+    #[inline]
+    pub fn leaving(&self, d: Vec3A) -> u32 {
+        if !self.convex || d.dot(self.ng) > 0.0 {
+            self.prim
+        } else {
+            NO_PRIM
+        }
+    }
 }
 
 /// No primitive: what [`SurfaceHit::prim`] holds for curved surfaces and instances,

@@ -139,6 +139,7 @@ impl Solid {
             material: self.material,
             object: 0,
             prim: super::NO_PRIM,
+            convex: false,
         }
     }
 

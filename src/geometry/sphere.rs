@@ -161,6 +161,7 @@ impl Sphere {
             material: self.material,
             object: 0,
             prim: super::NO_PRIM,
+            convex: false,
         }
     }
 

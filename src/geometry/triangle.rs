@@ -206,6 +206,7 @@ impl Triangle {
             material: self.material,
             object: 0,
             prim: super::NO_PRIM,
+            convex: false,
         }
     }
 

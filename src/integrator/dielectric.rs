@@ -252,7 +252,7 @@ impl Integrator<'_> {
         cx.counts.refraction += 1;
         self.trace(
             &Ray::new(origin, dir),
-            at.hit.prim,
+            at.hit.leaving(dir),
             depth + 1,
             beta,
             interface.media,

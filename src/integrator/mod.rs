@@ -435,8 +435,9 @@ impl<'a> Integrator<'a> {
     /// absorption of the innermost medium over the distance to the hit. Surfaces of a
     /// nested medium are no optical interface: the ray goes straight on through them,
     /// in a loop (not a recursion, so a thousand nested shells take no stack), and
-    /// they do not count against the depth. `from` is the flat primitive the ray
-    /// leaves ([`crate::geometry::SurfaceHit::prim`]), which its walk skips.
+    /// they do not count against the depth. `from` is the primitive the ray leaves
+    /// and cannot meet again ([`crate::geometry::SurfaceHit::leaving`]), which its
+    /// walk skips.
     #[allow(clippy::too_many_arguments)]
     fn trace<const N: usize>(
         &self,
@@ -477,7 +478,7 @@ impl<'a> Integrator<'a> {
                     let ng = if front { hit.ng } else { -hit.ng };
                     ray = Ray::new(spawn_origin(hit.p, hit.p_error, ng, ray.d), ray.d);
                     media = inner;
-                    from = hit.prim;
+                    from = hit.leaving(ray.d);
                 }
                 side => {
                     return match att {
@@ -624,7 +625,7 @@ impl<'a> Integrator<'a> {
                 }
                 cx.counts.reflection += 1;
                 let child = Ray::new(spawn_origin(hit.p, hit.p_error, ng, dir), dir);
-                terms.reflect(k_r * self.trace(&child, hit.prim, depth + 1, &beta_r, media, cx));
+                terms.reflect(k_r * self.trace(&child, hit.leaving(dir), depth + 1, &beta_r, media, cx));
             }
         }
 
@@ -717,25 +718,28 @@ impl<'a> Integrator<'a> {
         let (materials, tables) = (&self.scene.materials, &self.materials);
         // Crossings of absorbing materials, to measure the path inside each.
         let mut absorbing: Vec<(u32, Cross)> = Vec::new();
-        let reached =
-            self.scene
-                .accel
-                .shadow_from(&Ray::new(origin, inc.wi), tmax, at.hit.prim, cx.counts, |mat, c| {
-                    let m = &materials[mat as usize];
-                    if m.is_opaque() {
-                        return crate::accel::Crossing::Stop;
-                    }
-                    let t = &tables[mat as usize];
-                    s *= t.transmission.get(wl);
-                    if !t.absorption.is_zero() {
-                        absorbing.push((mat, c));
-                    }
-                    if (*beta * s).max() < self.cutoff {
-                        crate::accel::Crossing::Stop
-                    } else {
-                        crate::accel::Crossing::Continue
-                    }
-                });
+        let reached = self.scene.accel.shadow_from(
+            &Ray::new(origin, inc.wi),
+            tmax,
+            at.hit.leaving(inc.wi),
+            cx.counts,
+            |mat, c| {
+                let m = &materials[mat as usize];
+                if m.is_opaque() {
+                    return crate::accel::Crossing::Stop;
+                }
+                let t = &tables[mat as usize];
+                s *= t.transmission.get(wl);
+                if !t.absorption.is_zero() {
+                    absorbing.push((mat, c));
+                }
+                if (*beta * s).max() < self.cutoff {
+                    crate::accel::Crossing::Stop
+                } else {
+                    crate::accel::Crossing::Continue
+                }
+            },
+        );
         if !reached {
             return SampledSpectrum::ZERO;
         }
