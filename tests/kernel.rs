@@ -235,6 +235,17 @@ fn degenerate_rays_end() {
     assert_eq!(hit.t, 5.0);
 }
 
+/// Whether a shadow walk skipping `from` reaches `tmax`, and how many crossings it
+/// visits on the way.
+fn crossings(accel: &Accel, ray: &Ray, tmax: f32, from: u32) -> (bool, usize) {
+    let mut n = 0;
+    let reached = accel.shadow_from(ray, tmax, from, &mut Default::default(), |_, _| {
+        n += 1;
+        Crossing::Continue
+    });
+    (reached, n)
+}
+
 /// A ray spawned from a triangle never meets that triangle again, nor a ray leaving
 /// a sphere outward that sphere, so skipping it (`SurfaceHit::leaving`,
 /// `closest_hit_from`, `shadow_from`) changes no hit: from 20,000 hits per scale on
@@ -294,17 +305,9 @@ fn rays_leaving_a_primitive_find_the_same_hits_without_testing_it() {
                     );
                 }
                 let tmax = (scale * 0.5) as f32;
-                let count = |from: u32| {
-                    let mut n = 0;
-                    let reached = accel.shadow_from(&child, tmax, from, &mut Default::default(), |_, _| {
-                        n += 1;
-                        Crossing::Continue
-                    });
-                    (reached, n)
-                };
                 assert_eq!(
-                    count(NO_PRIM),
-                    count(skip),
+                    crossings(&accel, &child, tmax, NO_PRIM),
+                    crossings(&accel, &child, tmax, skip),
                     "scale {scale}: a spawned shadow ray's crossings changed"
                 );
             }
@@ -359,17 +362,10 @@ fn rays_leaving_a_cone_find_the_same_hits_without_testing_it() {
                 let plain = accel.closest_hit(&child, f32::INFINITY);
                 let from = accel.closest_hit_from(&child, f32::INFINITY, skip, &mut Default::default());
                 assert_eq!(key(plain), key(from), "scale {scale}: a spawned ray's hit changed");
-                let count = |from: u32| {
-                    let mut n = 0;
-                    let reached = accel.shadow_from(&child, scale as f32, from, &mut Default::default(), |_, _| {
-                        n += 1;
-                        Crossing::Continue
-                    });
-                    (reached, n)
-                };
+                let tmax = scale as f32;
                 assert_eq!(
-                    count(NO_PRIM),
-                    count(skip),
+                    crossings(&accel, &child, tmax, NO_PRIM),
+                    crossings(&accel, &child, tmax, skip),
                     "scale {scale}: a spawned shadow ray's crossings changed"
                 );
             }
