@@ -19,11 +19,11 @@ use crate::stats::RayCounts;
 use glam::Vec3A;
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
-use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
 use obvhs::ploc::PlocBuilder;
 use obvhs::{Boundable, BvhBuildParams};
 use std::ops::ControlFlow;
 
+mod collapse;
 mod instance;
 mod wide;
 
@@ -165,8 +165,8 @@ impl Accel {
         } else {
             BvhBuildParams::medium_build()
         };
-        // obvhs's own `build_cwbvh` without its debug validation, whose asserts are
-        // for obvhs's development; the one check that matters here is the depth.
+        // obvhs's own build without its debug validation, whose asserts are for
+        // obvhs's development; the one check that matters here is the depth.
         let indices = (0..boxes.len() as u32).collect();
         let mut bvh2 = PlocBuilder::with_capacity(boxes.len()).build(
             params.ploc_search_distance,
@@ -176,26 +176,21 @@ impl Accel {
             params.search_depth_threshold,
         );
         ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
-        // obvhs's compressed nodes hold at most three primitives per leaf (it panics
-        // on four), so leaves stay at three though a triangle leaf has four lanes.
-        let cwbvh = bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), true, false);
-        // Lay the primitives out in leaf order so a leaf index is a primitive index.
-        let first = self.prims.len();
-        let mut leaf_boxes = Vec::with_capacity(prims.len());
-        for &i in &cwbvh.primitive_indices {
-            let (prim, object) = &prims[i as usize];
-            self.prims.push(prim.clone());
-            self.objects.push(*object);
-            let b = boxes[i as usize].0;
-            leaf_boxes.push((b.min, b.max));
-        }
-        let placed = &self.prims[first..];
+        let corners: Vec<(Vec3A, Vec3A)> = boxes.iter().map(|b| (b.0.min, b.0.max)).collect();
         let attributes = &self.attributes;
-        let triangle = |i: usize| match &placed[i] {
+        let triangle = |i: usize| match &prims[i].0 {
             Primitive::Triangle(t) => Some((t.p, t.outward(attributes), t.material)),
             _ => None,
         };
-        let bvh = WideBvh::from_cwbvh(&cwbvh, &leaf_boxes, &triangle);
+        let (bvh, order) = collapse::collapse(&bvh2, &corners, &triangle);
+        // Lay the primitives out in leaf order, so that a leaf index is a primitive
+        // index.
+        let first = self.prims.len();
+        for &i in &order {
+            let (prim, object) = &prims[i as usize];
+            self.prims.push(prim.clone());
+            self.objects.push(*object);
+        }
         if bvh.depth() >= TRAVERSAL_STACK && prims.len() > 1 {
             // A chain too deep to walk quickly: split the primitives in two at the
             // median centre along the widest axis and give each half its BVH.
@@ -213,6 +208,12 @@ impl Accel {
     /// layouts too deep for one; each less than [`TRAVERSAL_STACK`].
     pub fn depths(&self) -> Vec<u32> {
         self.parts.iter().map(|p| p.bvh.depth()).collect()
+    }
+
+    /// Each BVH's shape ([`WideBvh::shape`]): inner nodes, leaves, primitives and
+    /// surface-area cost.
+    pub fn shapes(&self) -> Vec<(usize, usize, usize, f64)> {
+        self.parts.iter().map(|p| p.bvh.shape()).collect()
     }
 
     /// The box around every primitive, or None for an empty scene.

@@ -30,12 +30,11 @@
 
 use crate::geometry::{Cross, TriangleHit, WoopRay, gamma};
 use glam::{Vec3A, Vec4};
-use obvhs::cwbvh::CwBvh;
 use std::cell::Cell;
 use std::ops::ControlFlow;
 
 /// Lanes per node.
-const WIDTH: usize = 8;
+pub const WIDTH: usize = 8;
 
 /// A leaf reference: this bit set, and either [`TRIANGLES`] and the index of a
 /// [`TriangleLeaf`] in the low 30 bits, or the first primitive in the bits above a
@@ -85,6 +84,16 @@ pub struct TriangleLeaf {
     first: u32,
     /// Which lanes hold a triangle.
     used: u32,
+}
+
+/// What a child of a node is ([`WideBvh::children`]): a node, or a leaf of `count`
+/// primitives from position `first` of the leaf order, triangles tested 4-wide or
+/// others.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Child {
+    Node(u32),
+    Triangles { first: u32, count: u32 },
+    Others { first: u32, count: u32 },
 }
 
 /// What a leaf needs of a triangle: its vertices, its outward normal and material.
@@ -243,14 +252,14 @@ impl WideNode {
             // max and min as SSE computes them (no NaN arises: the inverse direction
             // is finite and non-zero, and an infinite origin's NaN lanes are let in,
             // which costs only a visit).
+            // Paired as a tree, two steps deep rather than three in a chain: the
+            // walk's next node waits on this.
             let t_near = ((px.0[half] - o[0]) * inv[0])
                 .max((py.0[half] - o[1]) * inv[1])
-                .max((pz.0[half] - o[2]) * inv[2])
-                .max(Vec4::ZERO);
+                .max(((pz.0[half] - o[2]) * inv[2]).max(Vec4::ZERO));
             let t_far = ((px.1[half] - o[0]) * far_inv[0])
                 .min((py.1[half] - o[1]) * far_inv[1])
-                .min((pz.1[half] - o[2]) * far_inv[2])
-                .min(Vec4::splat(tmax));
+                .min(((pz.1[half] - o[2]) * far_inv[2]).min(Vec4::splat(tmax)));
             *near = t_near;
             mask |= (t_near.cmple(t_far).bitmask()) << (half * 4);
         }
@@ -339,75 +348,40 @@ fn nearest_first(node: &WideNode, near: &[Vec4; 2], first: usize, mut rest: u32,
 }
 
 impl WideBvh {
-    /// obvhs's tree, its boxes recomputed at full precision from `boxes`, the
-    /// primitives' boxes in obvhs's leaf order; `triangle` gives the vertices of
-    /// each primitive (by the same index) that is a triangle.
-    pub fn from_cwbvh(
-        bvh: &CwBvh,
-        boxes: &[(Vec3A, Vec3A)],
-        triangle: &dyn Fn(usize) -> Option<LeafTriangle>,
-    ) -> WideBvh {
-        if bvh.nodes.is_empty() {
-            return WideBvh::default();
-        }
-        let empty = WideNode {
+    /// A new node with no children, and its index.
+    pub(super) fn add_node(&mut self) -> u32 {
+        self.nodes.push(WideNode {
             lo: [[Vec4::INFINITY; 2]; 3],
             hi: [[Vec4::NEG_INFINITY; 2]; 3],
             child: [0; WIDTH],
             used: 0,
-        };
-        let mut out = WideBvh {
-            nodes: vec![empty; bvh.nodes.len()],
-            triangles: Vec::new(),
-        };
-        out.fill(bvh, 0, boxes, triangle);
-        out
+        });
+        (self.nodes.len() - 1) as u32
     }
 
-    /// Fill node `index` from obvhs's node of the same index, and return its box.
-    fn fill(
-        &mut self,
-        bvh: &CwBvh,
-        index: u32,
-        boxes: &[(Vec3A, Vec3A)],
-        triangle: &dyn Fn(usize) -> Option<LeafTriangle>,
-    ) -> (Vec3A, Vec3A) {
-        let node = bvh.nodes[index as usize];
-        let mut all = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
-        for c in 0..WIDTH {
-            if node.is_child_empty(c) {
-                continue;
-            }
-            let (reference, (lo, hi)) = if node.is_leaf(c) {
-                let (first, count) = node.child_primitives(c);
-                let mut b = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
-                for p in &boxes[first as usize..(first + count) as usize] {
-                    b = (b.0.min(p.0), b.1.max(p.1));
-                }
-                (self.leaf(first, count, triangle), b)
-            } else {
-                let child = node.child_node_index(c);
-                (child, self.fill(bvh, child, boxes, triangle))
-            };
-            let n = &mut self.nodes[index as usize];
-            n.child[c] = reference;
-            n.used |= 1 << c;
-            for axis in 0..3 {
-                let (half, lane) = (c / 4, c % 4);
-                n.lo[axis][half][lane] = lo[axis];
-                n.hi[axis][half][lane] = hi[axis];
-            }
-            all = (all.0.min(lo), all.1.max(hi));
+    /// Make `reference` (a node index or a leaf reference) child `lane` of `node`,
+    /// with the box `(lo, hi)`.
+    pub(super) fn set_child(&mut self, node: u32, lane: usize, reference: u32, (lo, hi): (Vec3A, Vec3A)) {
+        let n = &mut self.nodes[node as usize];
+        n.child[lane] = reference;
+        n.used |= 1 << lane;
+        let (half, l) = (lane / 4, lane % 4);
+        for axis in 0..3 {
+            n.lo[axis][half][l] = lo[axis];
+            n.hi[axis][half][l] = hi[axis];
         }
-        all
     }
 
-    /// The reference to a leaf of `count` primitives from `first`: a
-    /// [`TriangleLeaf`] when they are all triangles.
-    fn leaf(&mut self, first: u32, count: u32, triangle: &dyn Fn(usize) -> Option<LeafTriangle>) -> u32 {
-        let tris: Option<Vec<LeafTriangle>> = (first..first + count).map(|i| triangle(i as usize)).collect();
-        let Some(tris) = tris.filter(|t| t.len() <= 4 && self.triangles.len() < INDEX as usize) else {
-            return LEAF | (first << 2) | count;
+    /// The reference to a leaf of the primitives `ids` (at most three, or four
+    /// triangles), which sit at positions `first..` of the leaf order; a
+    /// [`TriangleLeaf`] when they are all triangles. `triangle` is by the primitive's
+    /// index in `ids`.
+    pub(super) fn leaf(&mut self, first: u32, ids: &[u32], triangle: &dyn Fn(usize) -> Option<LeafTriangle>) -> u32 {
+        let tris: Option<Vec<LeafTriangle>> = ids.iter().map(|&i| triangle(i as usize)).collect();
+        // (A tree holds at most MAX_PRIMITIVES, so the index of a TriangleLeaf fits
+        // in INDEX.)
+        let Some(tris) = tris.filter(|t| t.len() <= 4) else {
+            return LEAF | (first << 2) | ids.len() as u32;
         };
         let mut v = [[[0.0f32; 4]; 3]; 3];
         let mut outward = [Vec3A::Z; 4];
@@ -590,6 +564,72 @@ impl WideBvh {
                 None => return ControlFlow::Continue(()),
             }
         }
+    }
+
+    /// Every child of every node reached from the root, handed to `f` with its
+    /// node's index, its box and what it is.
+    pub(super) fn children(&self, mut f: impl FnMut(u32, (Vec3A, Vec3A), Child)) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let mut stack = vec![0u32];
+        while let Some(index) = stack.pop() {
+            let n = &self.nodes[index as usize];
+            for c in 0..WIDTH {
+                if n.used & (1 << c) == 0 {
+                    continue;
+                }
+                let get = |a: &[[Vec4; 2]; 3]| Vec3A::new(a[0][c / 4][c % 4], a[1][c / 4][c % 4], a[2][c / 4][c % 4]);
+                let r = n.child[c];
+                let child = if r & LEAF == 0 {
+                    stack.push(r);
+                    Child::Node(r)
+                } else if r & TRIANGLES != 0 {
+                    let leaf = &self.triangles[(r & INDEX) as usize];
+                    Child::Triangles {
+                        first: leaf.first,
+                        count: leaf.used.count_ones(),
+                    }
+                } else {
+                    Child::Others {
+                        first: (r & !LEAF) >> 2,
+                        count: r & 3,
+                    }
+                };
+                f(index, (get(&n.lo), get(&n.hi)), child);
+            }
+        }
+    }
+
+    /// The tree's shape, as Embree's statistics give it: inner nodes, leaves, the
+    /// primitives in leaves, and the surface-area cost with each inner node and each
+    /// leaf counted once, weighted by its box's area relative to the root's.
+    pub fn shape(&self) -> (usize, usize, usize, f64) {
+        let area = |(lo, hi): (Vec3A, Vec3A)| {
+            let e = (hi - lo).max(Vec3A::ZERO);
+            f64::from(e.x * e.y + e.y * e.z + e.z * e.x)
+        };
+        let mut root = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+        self.children(|node, (lo, hi), _| {
+            if node == 0 {
+                root = (root.0.min(lo), root.1.max(hi));
+            }
+        });
+        let (mut inner, mut leaves, mut prims, mut sah) = (usize::from(!self.nodes.is_empty()), 0, 0, 1.0);
+        self.children(|_, b, child| {
+            sah += area(b) / area(root);
+            match child {
+                Child::Node(_) => inner += 1,
+                Child::Triangles { count, .. } | Child::Others { count, .. } => {
+                    leaves += 1;
+                    prims += count as usize;
+                }
+            }
+        });
+        if self.nodes.is_empty() {
+            sah = 0.0;
+        }
+        (inner, leaves, prims, sah)
     }
 
     /// The depth of the tree: inner nodes on the longest path below the root.

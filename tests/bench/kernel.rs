@@ -6,7 +6,9 @@
 //! Sierpinski tetrahedron (sparse, much empty space), from 2k to 1M triangles. Rays:
 //!
 //! - coherent: a 512 × 512 pinhole camera framing the mesh (closest hit), and the
-//!   shadow rays from each camera hit to a point light (any hit, up to the light);
+//!   shadow rays from each camera hit to a point light (any hit, up to the light;
+//!   snell skips the triangle a shadow ray leaves, as its renderer does, Embree is
+//!   given the same rays);
 //! - random: 262,144 rays from points in the mesh's box in uniform directions
 //!   (closest hit), and the same as segments a quarter of the box's diagonal long
 //!   (any hit).
@@ -15,11 +17,13 @@
 //! compiles tests/bench/embree.c with `cc` and runs it on the files it writes; with
 //! no Embree it prints snell's figures alone. Each figure is the median of
 //! `REPEATS` passes over the rays. `cargo bench --bench kernel -- N` runs only the
-//! meshes of at most N triangles.
+//! meshes of at most N triangles. With `KERNEL_COUNTS` set it also prints, on
+//! stderr, each tree's shape, the node visits and tests per ray, and both kernels'
+//! speed on rays that miss the mesh (the fixed cost of a ray).
 
 use glam::Vec3A;
 use snell::accel::{Accel, Crossing};
-use snell::geometry::{Geometry, Ray, spawn_origin};
+use snell::geometry::{Geometry, NO_PRIM, Ray, spawn_origin};
 use snell::stats::RayCounts;
 use std::io::Write;
 use std::path::Path;
@@ -107,6 +111,10 @@ impl Rng {
 
 struct RaySet {
     rays: Vec<(Ray, f32)>,
+    /// For each ray spawned from a hit, the primitive it leaves
+    /// ([`snell::geometry::SurfaceHit::leaving`]), which snell's renderer tells the
+    /// walk to skip; empty for rays that leave no surface.
+    from: Vec<u32>,
 }
 
 fn camera_rays(lo: Vec3A, hi: Vec3A) -> RaySet {
@@ -125,13 +133,14 @@ fn camera_rays(lo: Vec3A, hi: Vec3A) -> RaySet {
             rays.push((Ray::new(eye, (w + u * sx + v * sy).normalize()), f32::INFINITY));
         }
     }
-    RaySet { rays }
+    RaySet { rays, from: Vec::new() }
 }
 
 /// From each camera hit toward a light above and beside the mesh.
 fn shadow_rays(accel: &Accel, camera: &RaySet, lo: Vec3A, hi: Vec3A) -> RaySet {
     let light = (lo + hi) * 0.5 + Vec3A::new(-1.0, 2.0, 0.7) * (hi - lo).length();
     let mut rays = Vec::new();
+    let mut from = Vec::new();
     for (r, _) in &camera.rays {
         if let Some(h) = accel.closest_hit(r, f32::INFINITY) {
             let to = light - h.p;
@@ -139,9 +148,10 @@ fn shadow_rays(accel: &Accel, camera: &RaySet, lo: Vec3A, hi: Vec3A) -> RaySet {
             let n = if h.ng.dot(d) > 0.0 { h.ng } else { -h.ng };
             let o = spawn_origin(h.p, h.p_error, n, d);
             rays.push((Ray::new(o, d), (light - o).length()));
+            from.push(h.leaving(d));
         }
     }
-    RaySet { rays }
+    RaySet { rays, from }
 }
 
 fn random_rays(lo: Vec3A, hi: Vec3A, seed: u64, length: f32) -> RaySet {
@@ -153,7 +163,7 @@ fn random_rays(lo: Vec3A, hi: Vec3A, seed: u64, length: f32) -> RaySet {
             (Ray::new(o, rng.direction()), length)
         })
         .collect();
-    RaySet { rays }
+    RaySet { rays, from: Vec::new() }
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -198,10 +208,19 @@ fn snell_any(accel: &Accel, set: &RaySet) -> (f64, usize) {
         let mut counts = RayCounts::default();
         let start = Instant::now();
         blocked = 0;
-        for (r, tmax) in &set.rays {
-            blocked += !accel.shadow(r, *tmax, &mut counts, |_, _| Crossing::Stop) as usize;
+        for (i, (r, tmax)) in set.rays.iter().enumerate() {
+            let from = set.from.get(i).copied().unwrap_or(NO_PRIM);
+            blocked += !accel.shadow_from(r, *tmax, from, &mut counts, |_, _| Crossing::Stop) as usize;
         }
         times.push(start.elapsed().as_secs_f64());
+        if std::env::var_os("KERNEL_COUNTS").is_some() {
+            let n = set.rays.len() as f64;
+            eprintln!(
+                "any: {:.1} nodes, {:.1} tests per ray",
+                counts.node_visits as f64 / n,
+                counts.prim_tests as f64 / n
+            );
+        }
     }
     (set.rays.len() as f64 / median(times) * 1e-6, blocked)
 }
@@ -289,6 +308,13 @@ fn main() {
         }
         let accel = Accel::build(g);
         let (lo, hi) = accel.bounds().unwrap();
+        if std::env::var_os("KERNEL_COUNTS").is_some() {
+            eprintln!(
+                "{name} {}: (inner nodes, leaves, primitives, SAH) {:?}",
+                tris.len(),
+                accel.shapes()
+            );
+        }
         let camera = camera_rays(lo, hi);
         let shadow = shadow_rays(&accel, &camera, lo, hi);
         let random = random_rays(lo, hi, 1, f32::INFINITY);
@@ -300,12 +326,17 @@ fn main() {
                     .iter()
                     .map(|(r, t)| (Ray::new(hi + (hi - lo) + r.o, Vec3A::new(0.6, 0.64, 0.48)), *t))
                     .collect(),
+                from: Vec::new(),
             };
             eprintln!(
                 "missing rays: {:.2} Mrays/s closest, {:.2} any",
                 snell_closest(&accel, &away).0,
                 snell_any(&accel, &away).0
             );
+            if let Some(exe) = &harness {
+                let (ec, _, ea, _) = embree(exe, dir.path(), &tris, &away, &away);
+                eprintln!("missing rays, Embree: {ec:.2} Mrays/s closest, {ea:.2} any");
+            }
             if std::env::var_os("KERNEL_MISS_ONLY").is_some() {
                 return;
             }
