@@ -2,9 +2,9 @@
 //! and triangles alike, built by obvhs and traversed by snell's own kernel
 //! ([`wide`]).
 //!
-//! obvhs builds the tree (PLOC, reinsertion, and the SAH collapse into its
-//! compressed wide BVH); snell lays it out again with full-precision boxes and walks
-//! it with its own 8-wide node test, near to far for closest hits, and stopping early
+//! obvhs builds a binary tree (PLOC and reinsertion); snell collapses it into 8-wide
+//! nodes with full-precision boxes and leaves of up to four triangles ([`collapse`])
+//! and walks it with its own 8-wide node test, near to far for closest hits, and stopping early
 //! for shadow rays. The node test counts boxes from t = 0 and widens every slab by
 //! its rounding error, so no ray is rounded out of a box and no fixed epsilon hides a
 //! small scene. Each primitive's box is padded only by the rounding of its own

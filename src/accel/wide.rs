@@ -1,12 +1,11 @@
 //! snell's own 8-wide BVH and its traversal kernel.
 //!
-//! obvhs builds the tree (PLOC, reinsertion, and the SAH collapse into a compressed
-//! wide BVH); [`WideBvh::from_cwbvh`] keeps that tree's shape and lays it out again
-//! for this kernel:
+//! obvhs builds a binary tree (PLOC, reinsertion), and [`super::collapse`] turns it
+//! into this one, with leaves of up to four triangles:
 //!
 //! - **Full-precision boxes.** Each child's box is the exact f32 union of its
-//!   primitives' boxes, not obvhs's 8-bit grid, so a ray enters fewer boxes and no
-//!   box needs unpacking on every visit.
+//!   primitives' boxes, not the 8-bit grid of obvhs's compressed wide BVH, so a ray
+//!   enters fewer boxes and no box needs unpacking on every visit.
 //! - **One 8-wide test per node.** The six planes of the eight children are stored as
 //!   lanes (`lo[axis]`, `hi[axis]`, two `Vec4`s of four children each), and the slab
 //!   test runs over all eight children at once, with no unpacking and no shuffles,
