@@ -18,7 +18,7 @@ use super::wide::{LeafTriangle, WIDTH, WideBvh};
 use glam::Vec3A;
 use obvhs::bvh2::Bvh2;
 
-/// The most triangles in one leaf: the lanes of one 4-wide leaf test.
+/// The most triangles in one 4-wide leaf test; a leaf holds one or two.
 const MAX_TRIANGLES: usize = 4;
 
 /// The most other primitives in one leaf: a plain leaf reference counts them in two
@@ -47,7 +47,17 @@ fn area((lo, hi): Bounds) -> f32 {
 
 /// Whether `count` primitives, `triangles` of them triangles, fit in one leaf.
 fn fits(count: usize, triangles: usize) -> bool {
-    count <= MAX_OTHERS || (count <= MAX_TRIANGLES && triangles == count)
+    count <= MAX_OTHERS || (count <= 2 * MAX_TRIANGLES && triangles == count)
+}
+
+/// What testing a leaf of `count` primitives, `triangles` of them triangles, costs:
+/// its 4-wide tests, or its primitive tests.
+fn tests(count: usize, triangles: usize) -> f32 {
+    if triangles == count {
+        count.div_ceil(MAX_TRIANGLES) as f32
+    } else {
+        count as f32
+    }
 }
 
 /// The wide BVH over obvhs's binary `bvh`, and the order in which its leaves hold the
@@ -95,21 +105,22 @@ pub fn collapse(bvh: &Bvh2, boxes: &[Bounds], triangle: &dyn Fn(usize) -> Option
         }
     }
     let leaf_sized = |i: usize| fits(count[i], triangles[i]);
-    // A binary node of leaf size that holds other primitives than triangles, whose
-    // leaf would cost more than its two children in a node of their own, by the
-    // surface-area heuristic.
+    // A binary node of leaf size whose leaf would cost more than its two children in
+    // a node of their own, by the surface-area heuristic: never four triangles or
+    // fewer (one 4-wide test), but two blocks of triangles, or spheres and cones,
+    // whose tests cost each.
     let splits = |i: usize| {
-        if nodes[i].prim_count != 0 || triangles[i] == count[i] {
+        if nodes[i].prim_count != 0 {
             return false;
         }
         let l = nodes[i].first_index as usize;
-        let cost = |j: usize| count[j] as f32 * area(bounds[j]);
+        let cost = |j: usize| tests(count[j], triangles[j]) * area(bounds[j]);
         cost(i) > NODE_COST * area(bounds[i]) + cost(l) + cost(l + 1)
     };
     let opens = |i: usize| nodes[i].prim_count == 0 && (!leaf_sized(i) || splits(i));
-    // In lanes to spare, every such node opens: its children's tests are then
-    // separate, and a lane of the node test costs nothing.
-    let spares = |i: usize| nodes[i].prim_count == 0 && triangles[i] < count[i];
+    // In lanes to spare, every leaf of more than one test opens: its children's tests
+    // are then separate, and a lane of the node test costs nothing.
+    let spares = |i: usize| nodes[i].prim_count == 0 && tests(count[i], triangles[i]) > 1.0;
 
     // Wide nodes to fill: the binary node each starts from, and its index.
     let root = out.add_node();
@@ -153,7 +164,14 @@ pub fn collapse(bvh: &Bvh2, boxes: &[Bounds], triangle: &dyn Fn(usize) -> Option
                         ids.extend_from_slice(prims_of(i));
                     }
                 }
-                run(&mut out, &mut order, &ids, boxes, &is_triangle, triangle)
+                // Two blocks of triangles split where the binary tree does, if both
+                // sides fit in one.
+                let split = if nodes[c].prim_count == 0 {
+                    count[nodes[c].first_index as usize]
+                } else {
+                    MAX_TRIANGLES
+                };
+                run(&mut out, &mut order, &ids, split, boxes, &is_triangle, triangle)
             };
             out.set_child(wide, lane, reference, b);
         }
@@ -163,10 +181,12 @@ pub fn collapse(bvh: &Bvh2, boxes: &[Bounds], triangle: &dyn Fn(usize) -> Option
 
 /// The reference to a leaf of the primitives `ids`, appended to `order`, and their
 /// box; a node of several leaves when they do not fit in one.
+#[allow(clippy::too_many_arguments)]
 fn run(
     out: &mut WideBvh,
     order: &mut Vec<u32>,
     ids: &[u32],
+    split: usize,
     boxes: &[Bounds],
     is_triangle: &[bool],
     triangle: &dyn Fn(usize) -> Option<LeafTriangle>,
@@ -176,12 +196,12 @@ fn run(
     if fits(ids.len(), triangles) {
         let first = order.len() as u32;
         order.extend_from_slice(ids);
-        return (out.leaf(first, ids, triangle), b);
+        return (out.leaf(first, ids, split, triangle), b);
     }
     let node = out.add_node();
     let part = ids.len().div_ceil(WIDTH).max(MAX_OTHERS);
     for (lane, chunk) in ids.chunks(part).enumerate() {
-        let (reference, b) = run(out, order, chunk, boxes, is_triangle, triangle);
+        let (reference, b) = run(out, order, chunk, MAX_TRIANGLES, boxes, is_triangle, triangle);
         out.set_child(node, lane, reference, b);
     }
     (node, b)
@@ -214,7 +234,7 @@ mod tests {
                     let ids = &order[first as usize..(first + count) as usize];
                     let all = ids.iter().all(|&i| triangle[i as usize]);
                     match child {
-                        Child::Triangles { .. } => assert!(all && count <= 4, "{count} in a triangle leaf"),
+                        Child::Triangles { .. } => assert!(all && count <= 8, "{count} in a triangle leaf"),
                         _ => assert!(count <= 3 && !all, "{count} in a plain leaf (all triangles: {all})"),
                     }
                     let exact = ids.iter().fold(EMPTY, |u, &i| union(u, boxes[i as usize]));

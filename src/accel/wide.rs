@@ -40,7 +40,10 @@ pub const WIDTH: usize = 8;
 /// two-bit count.
 const LEAF: u32 = 1 << 31;
 const TRIANGLES: u32 = 1 << 30;
-const INDEX: u32 = TRIANGLES - 1;
+/// In a [`TRIANGLES`] reference: the leaf is two [`TriangleLeaf`]s, this one and the
+/// next (five to eight triangles), so that a subtree of up to eight costs no node.
+const PAIR: u32 = 1 << 29;
+const INDEX: u32 = PAIR - 1;
 
 /// The most primitives one tree may hold, so that a leaf reference has room for its
 /// first primitive ([`super::Accel::build`] splits larger sets).
@@ -371,17 +374,37 @@ impl WideBvh {
         }
     }
 
-    /// The reference to a leaf of the primitives `ids` (at most three, or four
-    /// triangles), which sit at positions `first..` of the leaf order; a
-    /// [`TriangleLeaf`] when they are all triangles. `triangle` is by the primitive's
-    /// index in `ids`.
-    pub(super) fn leaf(&mut self, first: u32, ids: &[u32], triangle: &dyn Fn(usize) -> Option<LeafTriangle>) -> u32 {
+    /// The reference to a leaf of the primitives `ids` (at most three, or eight
+    /// triangles), which sit at positions `first..` of the leaf order: one or two
+    /// [`TriangleLeaf`]s when they are all triangles, the second from `ids[split..]`
+    /// when there are more than four (`split` is then in `len - 4..=4`), else a plain
+    /// leaf. `triangle` is by the primitive's index in `ids`.
+    pub(super) fn leaf(
+        &mut self,
+        first: u32,
+        ids: &[u32],
+        split: usize,
+        triangle: &dyn Fn(usize) -> Option<LeafTriangle>,
+    ) -> u32 {
         let tris: Option<Vec<LeafTriangle>> = ids.iter().map(|&i| triangle(i as usize)).collect();
         // (A tree holds at most MAX_PRIMITIVES, so the index of a TriangleLeaf fits
         // in INDEX.)
-        let Some(tris) = tris.filter(|t| t.len() <= 4) else {
+        let Some(tris) = tris.filter(|t| t.len() <= 8) else {
             return LEAF | (first << 2) | ids.len() as u32;
         };
+        let index = self.triangles.len() as u32;
+        if tris.len() <= 4 {
+            self.block(first, &tris);
+            return LEAF | TRIANGLES | index;
+        }
+        let split = split.clamp(tris.len() - 4, 4);
+        self.block(first, &tris[..split]);
+        self.block(first + split as u32, &tris[split..]);
+        LEAF | TRIANGLES | PAIR | index
+    }
+
+    /// Append a [`TriangleLeaf`] of up to four triangles, from position `first`.
+    fn block(&mut self, first: u32, tris: &[LeafTriangle]) {
         let mut v = [[[0.0f32; 4]; 3]; 3];
         let mut outward = [Vec3A::Z; 4];
         let mut material = [0; 4];
@@ -401,7 +424,6 @@ impl WideBvh {
             first,
             used: (1 << tris.len()) - 1,
         });
-        LEAF | TRIANGLES | (self.triangles.len() - 1) as u32
     }
 
     /// Hand every primitive of the plain leaf `reference` (not a [`TriangleLeaf`])
@@ -443,29 +465,31 @@ impl WideBvh {
         let mut current = 0u32;
         loop {
             if current & (LEAF | TRIANGLES) == LEAF | TRIANGLES {
-                let leaf = &self.triangles[(current & INDEX) as usize];
-                *tests += u64::from(leaf.used.count_ones());
-                let found = leaf.test(woop, *tmax);
-                let mut lanes = found.open;
-                while lanes != 0 {
-                    let i = lanes.trailing_zeros() as usize;
-                    lanes &= lanes - 1;
-                    let id = (leaf.first as usize) + i;
-                    if found.hits & (1 << i) == 0 {
-                        visit(id, None, tmax);
-                        continue;
+                let index = (current & INDEX) as usize;
+                for leaf in &self.triangles[index..=index + usize::from(current & PAIR != 0)] {
+                    *tests += u64::from(leaf.used.count_ones());
+                    let found = leaf.test(woop, *tmax);
+                    let mut lanes = found.open;
+                    while lanes != 0 {
+                        let i = lanes.trailing_zeros() as usize;
+                        lanes &= lanes - 1;
+                        let id = (leaf.first as usize) + i;
+                        if found.hits & (1 << i) == 0 {
+                            visit(id, None, tmax);
+                            continue;
+                        }
+                        // The scalar test's own comparison with tmax, which an earlier
+                        // lane of this leaf may have lowered.
+                        let (det, t_scaled) = (found.det[i], found.t_scaled[i]);
+                        if (det < 0.0 && t_scaled < *tmax * det) || (det > 0.0 && t_scaled > *tmax * det) {
+                            continue;
+                        }
+                        let hit = TriangleHit {
+                            t: found.t[i],
+                            b: [found.b[0][i], found.b[1][i], found.b[2][i]],
+                        };
+                        visit(id, Some(hit), tmax);
                     }
-                    // The scalar test's own comparison with tmax, which an earlier
-                    // lane of this leaf may have lowered.
-                    let (det, t_scaled) = (found.det[i], found.t_scaled[i]);
-                    if (det < 0.0 && t_scaled < *tmax * det) || (det > 0.0 && t_scaled > *tmax * det) {
-                        continue;
-                    }
-                    let hit = TriangleHit {
-                        t: found.t[i],
-                        b: [found.b[0][i], found.b[1][i], found.b[2][i]],
-                    };
-                    visit(id, Some(hit), tmax);
                 }
             } else if current & LEAF != 0 {
                 let _ = Self::leaf_primitives(current, tests, |id| {
@@ -522,23 +546,25 @@ impl WideBvh {
         let mut current = 0u32;
         loop {
             if current & (LEAF | TRIANGLES) == LEAF | TRIANGLES {
-                let leaf = &self.triangles[(current & INDEX) as usize];
-                *tests += u64::from(leaf.used.count_ones());
-                let found = leaf.test(woop, tmax);
-                let mut lanes = found.open;
-                while lanes != 0 {
-                    let i = lanes.trailing_zeros() as usize;
-                    lanes &= lanes - 1;
-                    let id = (leaf.first as usize) + i;
-                    let crossing = (found.hits & (1 << i) != 0).then(|| {
-                        let entering = woop.d.dot(leaf.outward[i]) < 0.0;
-                        let cross = Cross {
-                            t: found.t[i],
-                            entering,
-                        };
-                        (leaf.material[i], cross)
-                    });
-                    visit(id, crossing)?;
+                let index = (current & INDEX) as usize;
+                for leaf in &self.triangles[index..=index + usize::from(current & PAIR != 0)] {
+                    *tests += u64::from(leaf.used.count_ones());
+                    let found = leaf.test(woop, tmax);
+                    let mut lanes = found.open;
+                    while lanes != 0 {
+                        let i = lanes.trailing_zeros() as usize;
+                        lanes &= lanes - 1;
+                        let id = (leaf.first as usize) + i;
+                        let crossing = (found.hits & (1 << i) != 0).then(|| {
+                            let entering = woop.d.dot(leaf.outward[i]) < 0.0;
+                            let cross = Cross {
+                                t: found.t[i],
+                                entering,
+                            };
+                            (leaf.material[i], cross)
+                        });
+                        visit(id, crossing)?;
+                    }
                 }
             } else if current & LEAF != 0 {
                 Self::leaf_primitives(current, tests, |id| visit(id, None))?;
@@ -584,10 +610,11 @@ impl WideBvh {
                     stack.push(r);
                     Child::Node(r)
                 } else if r & TRIANGLES != 0 {
-                    let leaf = &self.triangles[(r & INDEX) as usize];
+                    let index = (r & INDEX) as usize;
+                    let blocks = &self.triangles[index..=index + usize::from(r & PAIR != 0)];
                     Child::Triangles {
-                        first: leaf.first,
-                        count: leaf.used.count_ones(),
+                        first: blocks[0].first,
+                        count: blocks.iter().map(|b| b.used.count_ones()).sum(),
                     }
                 } else {
                     Child::Others {
