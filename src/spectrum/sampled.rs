@@ -150,9 +150,11 @@ pub struct Wavelengths {
     pub lambda: [f32; MAX_WAVELENGTHS],
     /// How many lanes are in use.
     pub n: usize,
-    /// Per lane, the weights that turn a radiance sample into X, Y, Z: the estimator
-    /// of `∫ L(λ) cmf(λ) dλ / ∫ ȳ dλ`. Zero on unused lanes.
-    pub xyz_weight: [[f32; 3]; MAX_WAVELENGTHS],
+    /// For X, Y and Z, per lane, the weights that turn a radiance sample into that
+    /// coordinate: the estimator of `∫ L(λ) cmf(λ) dλ / ∫ ȳ dλ`. Zero on unused
+    /// lanes. Stored by coordinate, so that [`Wavelengths::to_xyz`] runs four lanes
+    /// at a time.
+    pub xyz_weight: [[f32; MAX_WAVELENGTHS]; 3],
     /// Per lane, the weight that makes `Σ lane_weight L(λ)` over the lanes in a band
     /// an estimate of `∫ L dλ` over that band (in nm): the lane's stratum width, or
     /// `1 / (n p(λ))` under importance sampling. For the spectral EXR layers.
@@ -179,7 +181,7 @@ impl Wavelengths {
         let mut w = Wavelengths {
             lambda: [550.0; MAX_WAVELENGTHS],
             n: lambdas.len(),
-            xyz_weight: [[0.0; 3]; MAX_WAVELENGTHS],
+            xyz_weight: [[0.0; MAX_WAVELENGTHS]; 3],
             lane_weight: [0.0; MAX_WAVELENGTHS],
             cell: [0; MAX_WAVELENGTHS],
             frac: [0.0; MAX_WAVELENGTHS],
@@ -197,7 +199,8 @@ impl Wavelengths {
             w.frac[i] = x - c as f32;
         }
         for (i, &l) in lambdas.iter().enumerate() {
-            w.xyz_weight[i] = weight(i, l);
+            let [x, y, z] = weight(i, l);
+            (w.xyz_weight[0][i], w.xyz_weight[1][i], w.xyz_weight[2][i]) = (x, y, z);
         }
         w
     }
@@ -208,15 +211,24 @@ impl Wavelengths {
     }
 
     /// X, Y, Z of radiance sampled at this packet.
+    ///
+    /// Four partial sums per coordinate, lane i going to sum i mod 4, then added in
+    /// pairs: a chain of N/4 additions rather than N. Unused lanes add +0 whatever
+    /// they hold, so every width N that holds the packet gives the same bits.
     #[inline]
     pub fn to_xyz<const N: usize>(&self, l: &SampledSpectrum<N>) -> [f64; 3] {
-        let mut xyz = [0.0f32; 3];
-        for i in 0..self.n.min(N) {
-            for (c, out) in xyz.iter_mut().enumerate() {
-                *out += l.0[i] * self.xyz_weight[i][c];
+        use glam::Vec4;
+        let n = Vec4::splat(self.n as f32);
+        let mut sums = [Vec4::ZERO; 3];
+        for k in 0..N / 4 {
+            let used = (Vec4::new(0.0, 1.0, 2.0, 3.0) + Vec4::splat((4 * k) as f32)).cmplt(n);
+            let radiance = Vec4::from_slice(&l.0[4 * k..]);
+            for (c, sum) in sums.iter_mut().enumerate() {
+                let product = radiance * Vec4::from_slice(&self.xyz_weight[c][4 * k..]);
+                *sum += Vec4::select(used, product, Vec4::ZERO);
             }
         }
-        xyz.map(|v| v as f64)
+        sums.map(|s| ((s.x + s.y) + (s.z + s.w)) as f64)
     }
 }
 
