@@ -10,9 +10,13 @@
 //! So snell collapses the binary tree itself, top down, the way Embree's wide
 //! builders open their children: each wide node starts from a binary node's two
 //! children and, while it has fewer than eight, replaces the child of largest surface
-//! area by that child's own two children. A subtree small enough for one leaf, four
-//! triangles (one 4-wide test) or three other primitives, is never opened: it
-//! becomes a leaf. Each child's box is the exact union of its primitives' boxes.
+//! area by that child's own two children. A subtree of four triangles or fewer (one
+//! 4-wide test) is never opened: it becomes a leaf. A subtree of five to eight
+//! triangles becomes a leaf of two 4-wide tests, and one of up to three spheres or
+//! cones a leaf of as many tests, unless the surface-area heuristic says its two
+//! children in a node of their own cost less; in lanes a node has to spare, such
+//! subtrees always open, as a lane costs nothing. Each child's box is the exact
+//! union of its primitives' boxes.
 
 use super::wide::{LeafTriangle, WIDTH, WideBvh};
 use glam::Vec3A;
@@ -25,9 +29,10 @@ const MAX_TRIANGLES: usize = 4;
 /// bits.
 const MAX_OTHERS: usize = 3;
 
-/// The cost of a node visit, in primitive tests, for the surface-area heuristic that
-/// decides whether a small subtree of spheres or cones becomes one leaf. Measured on
-/// the SPD scenes, 1 and 2 cost the same within noise, 1 a little less.
+/// The cost of a node visit, in leaf tests (a 4-wide test of triangles, or the test
+/// of one sphere or cone), for the surface-area heuristic that decides whether a
+/// small subtree becomes one leaf. On the SPD scenes, 1 and 2 cost the same within
+/// noise, 1 a little less.
 const NODE_COST: f32 = 1.0;
 
 /// A box as its two corners.

@@ -3,7 +3,7 @@
 //! ([`wide`]).
 //!
 //! obvhs builds a binary tree (PLOC and reinsertion); snell collapses it into 8-wide
-//! nodes with full-precision boxes and leaves of up to four triangles ([`collapse`])
+//! nodes with full-precision boxes and leaves of up to eight triangles ([`collapse`])
 //! and walks it with its own 8-wide node test, near to far for closest hits, and stopping early
 //! for shadow rays. The node test counts boxes from t = 0 and widens every slab by
 //! its rounding error, so no ray is rounded out of a box and no fixed epsilon hides a

@@ -1,7 +1,7 @@
 //! snell's own 8-wide BVH and its traversal kernel.
 //!
 //! obvhs builds a binary tree (PLOC, reinsertion), and [`super::collapse`] turns it
-//! into this one, with leaves of up to four triangles:
+//! into this one, with leaves of one or two blocks of four triangles:
 //!
 //! - **Full-precision boxes.** Each child's box is the exact f32 union of its
 //!   primitives' boxes, not the 8-bit grid of obvhs's compressed wide BVH, so a ray
@@ -73,7 +73,7 @@ pub struct WideBvh {
     triangles: Vec<TriangleLeaf>,
 }
 
-/// A leaf of up to four triangles, their vertices as lanes (`v[vertex][axis]`), so
+/// A block of up to four triangles (a leaf holds one or two), their vertices as lanes (`v[vertex][axis]`), so
 /// that one 4-wide test rejects the triangles the ray passes beside.
 #[derive(Clone, Debug)]
 pub struct TriangleLeaf {
