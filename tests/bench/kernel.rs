@@ -176,6 +176,18 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
+/// With `KERNEL_COUNTS` set, the node visits and tests per ray of one pass.
+fn print_counts(kind: &str, counts: &RayCounts, rays: usize) {
+    if std::env::var_os("KERNEL_COUNTS").is_some() {
+        let n = rays as f64;
+        eprintln!(
+            "{kind}: {:.1} nodes, {:.1} tests per ray",
+            counts.node_visits as f64 / n,
+            counts.prim_tests as f64 / n
+        );
+    }
+}
+
 /// Mrays/s of closest hits, and the hit count.
 fn snell_closest(accel: &Accel, set: &RaySet) -> (f64, usize) {
     let mut times = Vec::new();
@@ -188,14 +200,7 @@ fn snell_closest(accel: &Accel, set: &RaySet) -> (f64, usize) {
             hits += accel.closest_hit_counted(r, *tmax, &mut counts).is_some() as usize;
         }
         times.push(start.elapsed().as_secs_f64());
-        if std::env::var_os("KERNEL_COUNTS").is_some() {
-            let n = set.rays.len() as f64;
-            eprintln!(
-                "closest: {:.1} nodes, {:.1} tests per ray",
-                counts.node_visits as f64 / n,
-                counts.prim_tests as f64 / n
-            );
-        }
+        print_counts("closest", &counts, set.rays.len());
     }
     (set.rays.len() as f64 / median(times) * 1e-6, hits)
 }
@@ -213,14 +218,7 @@ fn snell_any(accel: &Accel, set: &RaySet) -> (f64, usize) {
             blocked += !accel.shadow_from(r, *tmax, from, &mut counts, |_, _| Crossing::Stop) as usize;
         }
         times.push(start.elapsed().as_secs_f64());
-        if std::env::var_os("KERNEL_COUNTS").is_some() {
-            let n = set.rays.len() as f64;
-            eprintln!(
-                "any: {:.1} nodes, {:.1} tests per ray",
-                counts.node_visits as f64 / n,
-                counts.prim_tests as f64 / n
-            );
-        }
+        print_counts("any", &counts, set.rays.len());
     }
     (set.rays.len() as f64 / median(times) * 1e-6, blocked)
 }
