@@ -121,6 +121,60 @@ radius = 1
     }
 }
 
+/// A sphere's hits carry its uv when a material of the scene is textured, and skip it
+/// (an arctangent and an arcsine) when none is.
+#[test]
+fn hits_carry_uvs_only_where_a_material_is_textured() {
+    let frame = |material: &str| {
+        format!(
+            r#"
+[camera]
+position = [0, 0, 4]
+look_at = [0, 0, 0]
+resolution = [16, 16]
+[materials.m]
+{material}
+[[lights]]
+type = "point"
+position = [0, 3, 4]
+intensity = 20
+[[shapes]]
+type = "sphere"
+material = "m"
+center = [0, 0, 0]
+radius = 1
+"#
+        )
+    };
+    let plain = scene(&frame("diffuse = { rgb = [0.5, 0.5, 0.5] }"));
+    let textured = scene(&frame(
+        "diffuse_texture = { checker = [4, 2], even = [1, 1, 1], odd = [0, 0, 0] }",
+    ));
+    let ray = snell::geometry::Ray::new(
+        glam::Vec3A::new(0.0, 0.0, 4.0),
+        glam::Vec3A::new(0.3, 0.2, -4.0).normalize(),
+    );
+    let hit = |s: &snell::scene::Scene| {
+        s.accel
+            .closest_hit(&ray, f32::INFINITY)
+            .expect("the ray hits the sphere")
+    };
+    assert_eq!(hit(&plain).uv, glam::Vec2::ZERO);
+    // The uv of the unit normal, longitude about +y and latitude (src/geometry/sphere.rs).
+    let h = hit(&textured);
+    let n = h.p.as_dvec3().normalize();
+    let u = 0.5 + n.x.atan2(n.z) / std::f64::consts::TAU;
+    let v = n.y.asin() / std::f64::consts::PI + 0.5;
+    assert!(u > 0.5 && v > 0.5, "{u} {v}");
+    assert!(
+        (f64::from(h.uv.x) - u).abs() < 1e-5 && (f64::from(h.uv.y) - v).abs() < 1e-5,
+        "{:?} vs {u} {v}",
+        h.uv
+    );
+    // Otherwise the hits agree.
+    assert_eq!((hit(&plain).t, hit(&plain).p, hit(&plain).ng), (h.t, h.p, h.ng));
+}
+
 #[test]
 fn the_albedo_pass_carries_the_texture() {
     use snell::film::{Aov, Layers, Pass};

@@ -58,6 +58,8 @@ pub struct Accel {
     /// The object each primitive belongs to, in the same order.
     objects: Vec<u32>,
     attributes: VertexAttributes,
+    /// Whether hits carry texture coordinates ([`Geometry::skip_uvs`]).
+    uvs: bool,
 }
 
 /// A primitive and its object, as the build moves them.
@@ -124,13 +126,19 @@ impl Accel {
     /// Build the BVH (or two) over `geometry`.
     pub fn build(geometry: Geometry) -> Accel {
         let objects = geometry.object_of_each();
-        let Geometry { prims, attributes, .. } = geometry;
+        let Geometry {
+            prims,
+            attributes,
+            skip_uvs,
+            ..
+        } = geometry;
         let (core, outliers) = split_outliers(prims.into_iter().zip(objects).collect());
         let mut out = Accel {
             parts: Vec::new(),
             prims: Vec::new(),
             objects: Vec::new(),
             attributes,
+            uvs: !skip_uvs,
         };
         for group in [core, outliers] {
             if !group.is_empty() {
@@ -396,7 +404,7 @@ fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayC
     counts.node_visits += inner.node_visits;
     counts.prim_tests += inner.prim_tests;
     let (id, h) = best?;
-    let mut hit = accel.prims[id].surface(&r, &h, &accel.attributes);
+    let mut hit = accel.prims[id].surface(&r, &h, &accel.attributes, accel.uvs);
     hit.object = accel.objects[id];
     match &accel.prims[id] {
         Primitive::Triangle(_) => hit.prim = id as u32,

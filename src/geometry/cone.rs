@@ -125,7 +125,9 @@ impl Cone {
     }
 
     /// The surface at distance `t` along `ray`.
-    pub fn surface(&self, ray: &Ray, t: f32) -> SurfaceHit {
+    /// The surface at distance `t` along `ray`; its uv only when `uv` asks for it
+    /// (else zero), as the angle costs an arctangent.
+    pub fn surface(&self, ray: &Ray, t: f32, uv: bool) -> SurfaceHit {
         let p = ray.o.as_dvec3() + ray.d.as_dvec3() * t as f64;
         let (z, q) = self.local(p);
         let z = z.clamp(0.0, self.height);
@@ -139,16 +141,21 @@ impl Cone {
         let p_error = p32.abs() * gamma(2) + Vec3A::splat(scale * gamma(4));
         let n = n.as_vec3a();
         // uv: the angle about the axis (from any fixed perpendicular), and z / h.
-        let e1 = self.axis.any_orthonormal_vector();
-        let e2 = self.axis.cross(e1);
-        let u = (qn.dot(e2).atan2(qn.dot(e1)) / std::f64::consts::TAU).rem_euclid(1.0);
+        let uv = if uv {
+            let e1 = self.axis.any_orthonormal_vector();
+            let e2 = self.axis.cross(e1);
+            let u = (qn.dot(e2).atan2(qn.dot(e1)) / std::f64::consts::TAU).rem_euclid(1.0);
+            glam::Vec2::new(u as f32, (z / self.height) as f32)
+        } else {
+            glam::Vec2::ZERO
+        };
         SurfaceHit {
             t,
             p: p32,
             p_error,
             ng: n,
             ns: n,
-            uv: glam::Vec2::new(u as f32, (z / self.height) as f32),
+            uv,
             material: self.material,
             object: 0,
             prim: super::NO_PRIM,

@@ -71,7 +71,7 @@ impl CsgChild {
 
     fn surface(&self, ray: &Ray, t: f32) -> SurfaceHit {
         match self {
-            CsgChild::Sphere(s) => s.surface(ray, t),
+            CsgChild::Sphere(s) => s.surface(ray, t, true),
             CsgChild::Solid(s) => s.surface(ray, t),
             CsgChild::Csg(c) => c.surface(ray, t),
         }

@@ -201,17 +201,18 @@ impl Primitive {
         }
     }
 
-    /// The surface at a hit that [`Primitive::intersect`] found.
+    /// The surface at a hit that [`Primitive::intersect`] found. Spheres and cones
+    /// compute their uv only when `uvs` asks for it ([`Geometry::skip_uvs`]).
     #[inline]
-    pub fn surface(&self, r: &TestRay, h: &Hit, attrs: &VertexAttributes) -> SurfaceHit {
+    pub fn surface(&self, r: &TestRay, h: &Hit, attrs: &VertexAttributes, uvs: bool) -> SurfaceHit {
         let (t, local) = match h {
             Hit::Surface(s) => return *s,
             Hit::At { t, local } => (*t, *local),
         };
         match self {
             Primitive::Triangle(tri) => tri.surface(&TriangleHit { t, b: local }, attrs),
-            Primitive::Sphere(s) => s.surface(&r.ray, t),
-            Primitive::Cone(c) => c.surface(&r.ray, t),
+            Primitive::Sphere(s) => s.surface(&r.ray, t, uvs),
+            Primitive::Cone(c) => c.surface(&r.ray, t, uvs),
             Primitive::Solid(s) => s.surface(&r.ray, t),
             Primitive::Csg(c) => c.surface(&r.ray, t),
             Primitive::Instance(_) => unreachable!("an instance's hit is its surface"),
@@ -297,6 +298,10 @@ pub struct Geometry {
     /// Where each object's primitives start in `prims`, in object order (see
     /// [`Geometry::begin_object`]); primitives before the first start are object 0.
     pub object_starts: Vec<usize>,
+    /// No material reads texture coordinates (none is textured), so hits on spheres
+    /// and cones skip their uv: an arctangent and an arcsine per hit. False, the
+    /// default, computes them.
+    pub skip_uvs: bool,
 }
 
 /// γ(n) = nε / (1 − nε), the bound on the relative error of n floating-point

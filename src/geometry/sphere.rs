@@ -132,7 +132,10 @@ impl Sphere {
     }
 
     /// The surface at distance `t` along `ray`.
-    pub fn surface(&self, ray: &Ray, t: f32) -> SurfaceHit {
+    /// The surface at distance `t` along `ray`; its uv only when `uv` asks for it
+    /// (else zero), as the longitude and latitude cost two inverse trigonometric
+    /// functions.
+    pub fn surface(&self, ray: &Ray, t: f32, uv: bool) -> SurfaceHit {
         let (o, d, scale) = self.local_ray(ray);
         let p_hit = o + d * (t / scale);
         // Re-project onto the surface, so the error is that of the projection only.
@@ -157,7 +160,7 @@ impl Sphere {
             p_error,
             ng: n,
             ns: n,
-            uv: sphere_uv(n_local),
+            uv: if uv { sphere_uv(n_local) } else { glam::Vec2::ZERO },
             material: self.material,
             object: 0,
             prim: super::NO_PRIM,

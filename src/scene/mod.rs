@@ -130,7 +130,7 @@ impl Scene {
             materials,
             background,
             ambient,
-            geometry,
+            mut geometry,
             objects,
             render,
             inputs,
@@ -142,6 +142,9 @@ impl Scene {
         })?;
         warnings.extend(geometry.precision_warning());
         let setup_start = Instant::now();
+        // Only a textured material reads a hit's uv (for its texels and the albedo
+        // pass). Instances' prototypes keep theirs.
+        geometry.skip_uvs = !materials.iter().any(|m| m.textures.iter().any(Option::is_some));
         let accel = Accel::build(geometry);
         let setup = setup_start.elapsed();
         let name = path
