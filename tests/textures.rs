@@ -68,13 +68,10 @@ fn image_files_decode_from_srgb() {
     assert!(e.contains("x.png"), "{e}");
 }
 
-#[test]
-fn a_texel_renders_as_the_same_rgb_reflectance_would() {
-    // One texture of a single colour against the same colour as a material's RGB.
-    let rgb = [0.8f32, 0.3, 0.1];
-    let frame = |material: &str| {
-        format!(
-            r#"
+/// A unit sphere of material `material` (its TOML body) before a camera and a light.
+fn unit_sphere(material: &str) -> String {
+    format!(
+        r#"
 [render]
 mode = "classic"
 spp = 1
@@ -96,9 +93,14 @@ material = "m"
 center = [0, 0, 0]
 radius = 1
 "#
-        )
-    };
-    let plain = scene(&frame(&format!(
+    )
+}
+
+#[test]
+fn a_texel_renders_as_the_same_rgb_reflectance_would() {
+    // One texture of a single colour against the same colour as a material's RGB.
+    let rgb = [0.8f32, 0.3, 0.1];
+    let plain = scene(&unit_sphere(&format!(
         "diffuse = {{ rgb = [{}, {}, {}] }}\nambient = {{ rgb = [{}, {}, {}] }}",
         rgb[0], rgb[1], rgb[2], rgb[0], rgb[1], rgb[2]
     )));
@@ -109,7 +111,7 @@ radius = 1
         g = rgb[1],
         b = rgb[2]
     );
-    let textured = scene(&frame(&checker));
+    let textured = scene(&unit_sphere(&checker));
     let a = render_with(&plain, RenderOptions::default());
     let b = render_with(&textured, RenderOptions::default());
     let peak = a.film.xyz.iter().flatten().fold(0.0f64, |m, v| m.max(*v));
@@ -125,29 +127,8 @@ radius = 1
 /// (an arctangent and an arcsine) when none is.
 #[test]
 fn hits_carry_uvs_only_where_a_material_is_textured() {
-    let frame = |material: &str| {
-        format!(
-            r#"
-[camera]
-position = [0, 0, 4]
-look_at = [0, 0, 0]
-resolution = [16, 16]
-[materials.m]
-{material}
-[[lights]]
-type = "point"
-position = [0, 3, 4]
-intensity = 20
-[[shapes]]
-type = "sphere"
-material = "m"
-center = [0, 0, 0]
-radius = 1
-"#
-        )
-    };
-    let plain = scene(&frame("diffuse = { rgb = [0.5, 0.5, 0.5] }"));
-    let textured = scene(&frame(
+    let plain = scene(&unit_sphere("diffuse = { rgb = [0.5, 0.5, 0.5] }"));
+    let textured = scene(&unit_sphere(
         "diffuse_texture = { checker = [4, 2], even = [1, 1, 1], odd = [0, 0, 0] }",
     ));
     let ray = snell::geometry::Ray::new(

@@ -636,14 +636,12 @@ impl WideBvh {
             f64::from(e.x * e.y + e.y * e.z + e.z * e.x)
         };
         let mut root = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
-        self.children(|node, (lo, hi), _| {
+        let (mut inner, mut leaves, mut prims, mut areas) = (usize::from(!self.nodes.is_empty()), 0, 0, 0.0);
+        self.children(|node, b, child| {
             if node == 0 {
-                root = (root.0.min(lo), root.1.max(hi));
+                root = (root.0.min(b.0), root.1.max(b.1));
             }
-        });
-        let (mut inner, mut leaves, mut prims, mut sah) = (usize::from(!self.nodes.is_empty()), 0, 0, 1.0);
-        self.children(|_, b, child| {
-            sah += area(b) / area(root);
+            areas += area(b);
             match child {
                 Child::Node(_) => inner += 1,
                 Child::Triangles { count, .. } | Child::Others { count, .. } => {
@@ -652,9 +650,12 @@ impl WideBvh {
                 }
             }
         });
-        if self.nodes.is_empty() {
-            sah = 0.0;
-        }
+        // The root counts once, at its own area.
+        let sah = if self.nodes.is_empty() {
+            0.0
+        } else {
+            1.0 + areas / area(root)
+        };
         (inner, leaves, prims, sah)
     }
 
