@@ -389,17 +389,20 @@ fn corner_row<const N: usize>(
 ) -> CornerRow {
     let mut tally = Tally::default();
     let cw = settings.width + 1;
-    let corners = (0..cw)
-        .take_while(|_| !stop())
-        .map(|x| {
-            let corner = y as u64 * cw as u64 + x as u64;
-            let mut rng = SampleRng::new(settings.seed, corner, 0);
-            let wl = integrator.wavelengths().sample(rng.uniform());
-            let ray = camera.ray(x as f32, y as f32);
-            let (xyz, sample) = trace_sample::<N>(integrator, &ray, wl, &mut rng, None, false, &mut tally, (x, y, 0));
-            (xyz.map_or([0.0; 3], |c| c.map(|v| v as f32)), sample.first.is_some())
-        })
-        .collect();
+    // Sized up front: a row collected from an iterator of unknown length grew by
+    // reallocation.
+    let mut corners = Vec::with_capacity(cw as usize);
+    for x in 0..cw {
+        if stop() {
+            break;
+        }
+        let corner = y as u64 * cw as u64 + x as u64;
+        let mut rng = SampleRng::new(settings.seed, corner, 0);
+        let wl = integrator.wavelengths().sample(rng.uniform());
+        let ray = camera.ray(x as f32, y as f32);
+        let (xyz, sample) = trace_sample::<N>(integrator, &ray, wl, &mut rng, None, false, &mut tally, (x, y, 0));
+        corners.push((xyz.map_or([0.0; 3], |c| c.map(|v| v as f32)), sample.first.is_some()));
+    }
     (corners, tally)
 }
 

@@ -390,7 +390,7 @@ impl<'a> Integrator<'a> {
     ) -> CameraSample<N> {
         let cx = &mut Cx { wl, counts, rng, pixel };
         cx.counts.camera += 1;
-        let beta = SampledSpectrum::from_fn(|i| if i < wl.n { 1.0 } else { 0.0 });
+        let beta = wl.ones::<N>();
         match self.scene.accel.closest_hit_counted(ray, f32::INFINITY, cx.counts) {
             None => CameraSample {
                 l: self.background.get(wl),

@@ -174,7 +174,30 @@ pub struct Wavelengths {
 /// The sampler id of packets that no sampler built.
 pub(super) const NO_SAMPLER: u32 = 0;
 
+/// `MAX_WAVELENGTHS` ones, then as many zeros: a window of it that starts at
+/// `MAX_WAVELENGTHS - n` is `n` ones and zeros after.
+const ONES_THEN_ZEROS: [f32; 2 * MAX_WAVELENGTHS] = {
+    let mut a = [0.0; 2 * MAX_WAVELENGTHS];
+    let mut i = 0;
+    while i < MAX_WAVELENGTHS {
+        a[i] = 1.0;
+        i += 1;
+    }
+    a
+};
+
 impl Wavelengths {
+    /// 1 on the packet's lanes and 0 on the unused ones, in `N` lanes: a copy out of
+    /// a constant (building it lane by lane compiled to 32 inserts, 5% of an SPD
+    /// render's time on tetra).
+    #[inline]
+    pub fn ones<const N: usize>(&self) -> SampledSpectrum<N> {
+        let start = MAX_WAVELENGTHS - self.n.min(MAX_WAVELENGTHS);
+        let mut out = [0.0; N];
+        out.copy_from_slice(&ONES_THEN_ZEROS[start..start + N]);
+        SampledSpectrum(out)
+    }
+
     /// A packet of the given wavelengths, with per-lane film weights from `weight`.
     pub fn new(lambdas: &[f32], weight: impl Fn(usize, f32) -> [f32; 3]) -> Wavelengths {
         assert!(lambdas.len() <= MAX_WAVELENGTHS);
