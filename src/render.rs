@@ -13,6 +13,8 @@ use crate::scene::{Camera, Scene};
 use crate::settings::{PixelSampling, RenderSettings};
 use crate::spectrum::{Illuminant, SampledSpectrum, Spectrum, illuminant};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
 /// A finished render and what it cost.
@@ -376,7 +378,10 @@ fn render_film_banded(
 /// One row of pixel corners: each corner's XYZ and whether its ray hit, and the
 /// row's tally. The XYZ is kept as the f32 sums it is rounded up from
 /// ([`crate::spectrum::Wavelengths::to_xyz`]), so nothing is lost, in half the memory.
-type CornerRow = (Vec<([f32; 3], bool)>, Tally);
+type CornerRow = (Vec<Corner>, Tally);
+
+/// One pixel corner: its XYZ and whether its ray hit.
+type Corner = ([f32; 3], bool);
 
 /// Corner row `y` of the SPD's sampling, its spectra `N` lanes wide; a corner whose
 /// radiance is not finite counts as black.
@@ -406,6 +411,28 @@ fn corner_row<const N: usize>(
     (corners, tally)
 }
 
+fn lock_row(m: &Mutex<Option<Vec<Corner>>>) -> std::sync::MutexGuard<'_, Option<Vec<Corner>>> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// A row of pixels, each the mean of its four corners from the corner rows `above`
+/// and `below` (one corner longer), summed in a fixed order.
+fn average_corners(above: &[Corner], below: &[Corner], (xyz, coverage): &mut (&mut [[f64; 3]], &mut [f32])) {
+    for x in 0..xyz.len() {
+        let (mut sum, mut hits) = ([0.0f64; 3], 0u32);
+        for corners in [above, below] {
+            for (c, hit) in &corners[x..x + 2] {
+                for (s, v) in sum.iter_mut().zip(c) {
+                    *s += f64::from(*v);
+                }
+                hits += *hit as u32;
+            }
+        }
+        xyz[x] = sum.map(|c| c * 0.25);
+        coverage[x] = (hits as f64 * 0.25) as f32;
+    }
+}
+
 /// The SPD's sampling: one eye ray through every pixel corner, (w+1)×(h+1) in all,
 /// and each pixel the mean of its four corners. `on_row` is called per corner row.
 fn render_corners(
@@ -421,48 +448,70 @@ fn render_corners(
     let start = Instant::now();
     let ch = settings.height + 1;
 
-    let rows: Vec<CornerRow> = (0..ch)
+    // Each pixel is the mean of its four corners, summed in a fixed order. Pixel row
+    // y is averaged as soon as corner rows y and y + 1 are both done, by the job that
+    // finishes the second of them, and a corner row is freed once both pixel rows
+    // beside it are averaged. So a thread's next row reuses the memory of one it
+    // freed: fresh pages cost a fault each, and keeping every row until the end took
+    // a twentieth of tetra's trace in page faults.
+    let (w, h) = (settings.width as usize, settings.height as usize);
+    let mut xyz = vec![[0.0f64; 3]; w * h];
+    let mut coverage = vec![0.0f32; w * h];
+    let rows: Vec<Mutex<Option<Vec<Corner>>>> = (0..ch).map(|_| Mutex::new(None)).collect();
+    let tallies: Vec<OnceLock<Tally>> = (0..ch).map(|_| OnceLock::new()).collect();
+    // Per pixel row, how many of its two corner rows are done; per corner row, how
+    // many of the pixel rows beside it are not yet averaged.
+    let arrived: Vec<AtomicU8> = (0..h).map(|_| AtomicU8::new(0)).collect();
+    let users: Vec<AtomicU8> = (0..ch as usize)
+        .map(|y| AtomicU8::new(u8::from(y > 0) + u8::from(y < h)))
+        .collect();
+    let pixel_rows: Vec<Mutex<(&mut [[f64; 3]], &mut [f32])>> = xyz
+        .chunks_mut(w.max(1))
+        .zip(coverage.chunks_mut(w.max(1)))
+        .map(Mutex::new)
+        .collect();
+    (0..ch as usize)
         .into_par_iter()
         // One row per job (ROW_JOBS).
         .with_max_len(1)
-        .map(|y| {
-            let row = at_lane_width!(integrator.lanes(), N => corner_row::<N>(&integrator, &camera, settings, y, stop));
+        .for_each(|y| {
+            let (corners, tally) =
+                at_lane_width!(integrator.lanes(), N => corner_row::<N>(&integrator, &camera, settings, y as u32, stop));
+            *lock_row(&rows[y]) = Some(corners);
+            let _ = tallies[y].set(tally);
+            // Pixel rows y − 1 and y lie between this corner row and its neighbours.
+            for py in y.saturating_sub(1)..(y + 1).min(h) {
+                // The second to arrive averages (the counter orders the other row's
+                // writes before these reads), then frees what no pixel row needs.
+                if arrived[py].fetch_add(1, Ordering::AcqRel) != 1 {
+                    continue;
+                }
+                {
+                    let (above, below) = (lock_row(&rows[py]), lock_row(&rows[py + 1]));
+                    let (above, below) = (above.as_deref().unwrap_or(&[]), below.as_deref().unwrap_or(&[]));
+                    // A row cut short by `stop` is never averaged: the render is dropped.
+                    if w > 0 && above.len() == w + 1 && below.len() == w + 1 {
+                        let mut out = pixel_rows[py].lock().unwrap_or_else(|e| e.into_inner());
+                        average_corners(above, below, &mut out);
+                    }
+                }
+                for r in [py, py + 1] {
+                    if users[r].fetch_sub(1, Ordering::AcqRel) == 1 {
+                        drop(lock_row(&rows[r]).take());
+                    }
+                }
+            }
             on_row();
-            row
-        })
-        .collect();
+        });
+    drop(pixel_rows);
 
     if stop() {
         return None;
     }
     let mut total = Tally::default();
-    for (_, tally) in &rows {
-        total.add(tally);
+    for tally in &tallies {
+        total.add(tally.get().expect("every row is rendered"));
     }
-    // Each pixel is the mean of its four corners, summed in a fixed order, the rows
-    // in parallel.
-    let w = settings.width as usize;
-    let mut xyz = vec![[0.0f64; 3]; w * settings.height as usize];
-    let mut coverage = vec![0.0f32; w * settings.height as usize];
-    xyz.par_chunks_mut(w)
-        .zip(coverage.par_chunks_mut(w))
-        .enumerate()
-        .for_each(|(y, (xyz, coverage))| {
-            let (above, below) = (&rows[y].0, &rows[y + 1].0);
-            for x in 0..w {
-                let (mut sum, mut hits) = ([0.0f64; 3], 0u32);
-                for corners in [above, below] {
-                    for (c, hit) in &corners[x..x + 2] {
-                        for (s, v) in sum.iter_mut().zip(c) {
-                            *s += f64::from(*v);
-                        }
-                        hits += *hit as u32;
-                    }
-                }
-                xyz[x] = sum.map(|c| c * 0.25);
-                coverage[x] = (hits as f64 * 0.25) as f32;
-            }
-        });
     let film = Film::beauty(settings.width, settings.height, xyz, coverage);
     Some(total.into_rendered(film, &integrator, spectral_time, start))
 }
