@@ -383,6 +383,9 @@ type CornerRow = (Vec<Corner>, Tally);
 /// One pixel corner: its XYZ and whether its ray hit.
 type Corner = ([f32; 3], bool);
 
+/// One row of the film being written: its XYZ and its coverage.
+type PixelRow<'a> = (&'a mut [[f64; 3]], &'a mut [f32]);
+
 /// Corner row `y` of the SPD's sampling, its spectra `N` lanes wide; a corner whose
 /// radiance is not finite counts as black.
 fn corner_row<const N: usize>(
@@ -417,7 +420,7 @@ fn lock_row(m: &Mutex<Option<Vec<Corner>>>) -> std::sync::MutexGuard<'_, Option<
 
 /// A row of pixels, each the mean of its four corners from the corner rows `above`
 /// and `below` (one corner longer), summed in a fixed order.
-fn average_corners(above: &[Corner], below: &[Corner], (xyz, coverage): &mut (&mut [[f64; 3]], &mut [f32])) {
+fn average_corners(above: &[Corner], below: &[Corner], (xyz, coverage): &mut PixelRow) {
     for x in 0..xyz.len() {
         let (mut sum, mut hits) = ([0.0f64; 3], 0u32);
         for corners in [above, below] {
@@ -465,7 +468,7 @@ fn render_corners(
     let users: Vec<AtomicU8> = (0..ch as usize)
         .map(|y| AtomicU8::new(u8::from(y > 0) + u8::from(y < h)))
         .collect();
-    let pixel_rows: Vec<Mutex<(&mut [[f64; 3]], &mut [f32])>> = xyz
+    let pixel_rows: Vec<Mutex<PixelRow>> = xyz
         .chunks_mut(w.max(1))
         .zip(coverage.chunks_mut(w.max(1)))
         .map(Mutex::new)
