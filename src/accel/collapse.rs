@@ -11,19 +11,18 @@
 //! builders open their children: each wide node starts from a binary node's two
 //! children and, while it has fewer than eight, replaces the child of largest surface
 //! area by that child's own two children. A subtree of four triangles or fewer (one
-//! 4-wide test) is never opened: it becomes a leaf. Spheres in world space are
-//! tested four at a time too, and grouped the same way. A subtree of five to eight
-//! triangles (or spheres) becomes a leaf of two 4-wide tests, and one of up to three
-//! other primitives (or a mix) a leaf of as many tests, unless the surface-area
-//! heuristic says its two children in a node of their own cost less; in lanes a
-//! node has to spare, such subtrees always open, as a lane costs nothing. Each
-//! child's box is the exact union of its primitives' boxes.
+//! 4-wide test) is never opened: it becomes a leaf. A subtree of five to eight
+//! triangles becomes a leaf of two 4-wide tests, and one of up to three spheres or
+//! cones a leaf of as many tests, unless the surface-area heuristic says its two
+//! children in a node of their own cost less; in lanes a node has to spare, such
+//! subtrees always open, as a lane costs nothing. Each child's box is the exact
+//! union of its primitives' boxes.
 
-use super::wide::{BlockPrim, WIDTH, WideBvh};
+use super::wide::{LeafTriangle, WIDTH, WideBvh};
 use glam::Vec3A;
 use obvhs::bvh2::Bvh2;
 
-/// The most triangles (or spheres) in one 4-wide leaf test; a leaf holds one or two.
+/// The most triangles in one 4-wide leaf test; a leaf holds one or two.
 const MAX_TRIANGLES: usize = 4;
 
 /// The most other primitives in one leaf: a plain leaf reference counts them in two
@@ -51,16 +50,15 @@ fn area((lo, hi): Bounds) -> f32 {
     e.x * e.y + e.y * e.z + e.z * e.x
 }
 
-/// Whether `count` primitives, `blocked` of them of one kind tested 4-wide, fit in
-/// one leaf.
-fn fits(count: usize, blocked: usize) -> bool {
-    count <= MAX_OTHERS || (count <= 2 * MAX_TRIANGLES && blocked == count)
+/// Whether `count` primitives, `triangles` of them triangles, fit in one leaf.
+fn fits(count: usize, triangles: usize) -> bool {
+    count <= MAX_OTHERS || (count <= 2 * MAX_TRIANGLES && triangles == count)
 }
 
-/// What testing a leaf of `count` primitives, `blocked` of them of one kind tested
-/// 4-wide, costs: its 4-wide tests, or its primitive tests.
-fn tests(count: usize, blocked: usize) -> f32 {
-    if blocked == count {
+/// What testing a leaf of `count` primitives, `triangles` of them triangles, costs:
+/// its 4-wide tests, or its primitive tests.
+fn tests(count: usize, triangles: usize) -> f32 {
+    if triangles == count {
         count.div_ceil(MAX_TRIANGLES) as f32
     } else {
         count as f32
@@ -69,24 +67,16 @@ fn tests(count: usize, blocked: usize) -> f32 {
 
 /// The wide BVH over obvhs's binary `bvh`, and the order in which its leaves hold the
 /// primitives: leaf references index positions in that order. `boxes` are the
-/// primitives' boxes and `block` gives each primitive that a leaf tests 4-wide (a
-/// triangle, or a sphere in world space), both by the primitive's index in obvhs's
-/// input.
-pub fn collapse(bvh: &Bvh2, boxes: &[Bounds], block: &dyn Fn(usize) -> Option<BlockPrim>) -> (WideBvh, Vec<u32>) {
+/// primitives' boxes and `triangle` gives each primitive that is a triangle, both by
+/// the primitive's index in obvhs's input.
+pub fn collapse(bvh: &Bvh2, boxes: &[Bounds], triangle: &dyn Fn(usize) -> Option<LeafTriangle>) -> (WideBvh, Vec<u32>) {
     let nodes = &bvh.nodes;
     let mut out = WideBvh::default();
     let mut order = Vec::with_capacity(boxes.len());
     if nodes.is_empty() {
         return (out, order);
     }
-    // Each primitive's kind: 0 tested alone, 1 a triangle, 2 a sphere.
-    let kind: Vec<u8> = (0..boxes.len())
-        .map(|i| match block(i) {
-            None => 0,
-            Some(BlockPrim::Triangle(_)) => 1,
-            Some(BlockPrim::Sphere(_)) => 2,
-        })
-        .collect();
+    let is_triangle: Vec<bool> = (0..boxes.len()).map(|i| triangle(i).is_some()).collect();
     let prims_of = |i: usize| {
         let n = &nodes[i];
         &bvh.primitive_indices[n.first_index as usize..(n.first_index + n.prim_count) as usize]
@@ -103,27 +93,22 @@ pub fn collapse(bvh: &Bvh2, boxes: &[Bounds], block: &dyn Fn(usize) -> Option<Bl
         }
     }
     let mut count = vec![0usize; nodes.len()];
-    // Per kind tested 4-wide, how many primitives of it are under the node.
-    let mut kinds = vec![[0usize; 2]; nodes.len()];
+    let mut triangles = vec![0usize; nodes.len()];
     let mut bounds = vec![EMPTY; nodes.len()];
     for &i in preorder.iter().rev() {
         if nodes[i].prim_count == 0 {
             let l = nodes[i].first_index as usize;
             count[i] = count[l] + count[l + 1];
-            kinds[i] = [kinds[l][0] + kinds[l + 1][0], kinds[l][1] + kinds[l + 1][1]];
+            triangles[i] = triangles[l] + triangles[l + 1];
             bounds[i] = union(bounds[l], bounds[l + 1]);
         } else {
             for &p in prims_of(i) {
                 count[i] += 1;
-                if let k @ 1..=2 = kind[p as usize] {
-                    kinds[i][k as usize - 1] += 1;
-                }
+                triangles[i] += usize::from(is_triangle[p as usize]);
                 bounds[i] = union(bounds[i], boxes[p as usize]);
             }
         }
     }
-    // Of a node's primitives, how many share the one kind tested 4-wide, if all do.
-    let triangles: Vec<usize> = kinds.iter().map(|k| k[0].max(k[1])).collect();
     let leaf_sized = |i: usize| fits(count[i], triangles[i]);
     // A binary node of leaf size whose leaf would cost more than its two children in
     // a node of their own, by the surface-area heuristic: never four triangles or
@@ -191,7 +176,7 @@ pub fn collapse(bvh: &Bvh2, boxes: &[Bounds], block: &dyn Fn(usize) -> Option<Bl
                 } else {
                     MAX_TRIANGLES
                 };
-                run(&mut out, &mut order, &ids, split, boxes, &kind, block)
+                run(&mut out, &mut order, &ids, split, boxes, &is_triangle, triangle)
             };
             out.set_child(wide, lane, reference, b);
         }
@@ -208,20 +193,20 @@ fn run(
     ids: &[u32],
     split: usize,
     boxes: &[Bounds],
-    kind: &[u8],
-    block: &dyn Fn(usize) -> Option<BlockPrim>,
+    is_triangle: &[bool],
+    triangle: &dyn Fn(usize) -> Option<LeafTriangle>,
 ) -> (u32, Bounds) {
     let b = ids.iter().fold(EMPTY, |b, &p| union(b, boxes[p as usize]));
-    let of = |k: u8| ids.iter().filter(|&&p| kind[p as usize] == k).count();
-    if fits(ids.len(), of(1).max(of(2))) {
+    let triangles = ids.iter().filter(|&&p| is_triangle[p as usize]).count();
+    if fits(ids.len(), triangles) {
         let first = order.len() as u32;
         order.extend_from_slice(ids);
-        return (out.leaf(first, ids, split, block), b);
+        return (out.leaf(first, ids, split, triangle), b);
     }
     let node = out.add_node();
     let part = ids.len().div_ceil(WIDTH).max(MAX_OTHERS);
     for (lane, chunk) in ids.chunks(part).enumerate() {
-        let (reference, b) = run(out, order, chunk, MAX_TRIANGLES, boxes, kind, block);
+        let (reference, b) = run(out, order, chunk, MAX_TRIANGLES, boxes, is_triangle, triangle);
         out.set_child(node, lane, reference, b);
     }
     (node, b)
@@ -230,7 +215,7 @@ fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::accel::wide::{Child, LeafSphere};
+    use crate::accel::wide::Child;
     use obvhs::BvhBuildParams;
     use obvhs::aabb::Aabb;
     use obvhs::bvh2::node::Bvh2Node;
@@ -239,9 +224,7 @@ mod tests {
     /// The leaves' primitives (original indices, by leaf) and the tree's failures
     /// of the collapse's promises: each child's box the exact union of what is
     /// under it, leaves of at most four triangles or three others.
-    /// `spheres`: whether the primitives that are not triangles are spheres tested
-    /// 4-wide.
-    fn leaves(bvh: &WideBvh, order: &[u32], boxes: &[Bounds], triangle: &[bool], spheres: bool) -> Vec<Vec<u32>> {
+    fn leaves(bvh: &WideBvh, order: &[u32], boxes: &[Bounds], triangle: &[bool]) -> Vec<Vec<u32>> {
         let mut node_boxes = vec![EMPTY; 1];
         let mut child_boxes = Vec::new();
         let mut out = Vec::new();
@@ -252,22 +235,12 @@ mod tests {
             node_boxes[node as usize] = union(node_boxes[node as usize], b);
             match child {
                 Child::Node(n) => child_boxes.push((n, b)),
-                Child::Triangles { first, count }
-                | Child::Spheres { first, count }
-                | Child::Others { first, count } => {
+                Child::Triangles { first, count } | Child::Others { first, count } => {
                     let ids = &order[first as usize..(first + count) as usize];
                     let all = ids.iter().all(|&i| triangle[i as usize]);
-                    let none = ids.iter().all(|&i| !triangle[i as usize]);
                     match child {
                         Child::Triangles { .. } => assert!(all && count <= 8, "{count} in a triangle leaf"),
-                        Child::Spheres { .. } => {
-                            assert!(spheres && none && count <= 8, "{count} in a sphere leaf")
-                        }
-                        _ => assert!(
-                            count <= 3 && !all && !(spheres && none),
-                            "{count} in a plain leaf (all triangles: {all}, all spheres: {})",
-                            spheres && none
-                        ),
+                        _ => assert!(count <= 3 && !all, "{count} in a plain leaf (all triangles: {all})"),
                     }
                     let exact = ids.iter().fold(EMPTY, |u, &i| union(u, boxes[i as usize]));
                     assert_eq!(b, exact, "a leaf's box is not its primitives' union");
@@ -301,7 +274,7 @@ mod tests {
         (boxes, triangle)
     }
 
-    fn built(boxes: &[Bounds], triangle: &[bool], spheres: bool) -> (WideBvh, Vec<u32>) {
+    fn built(boxes: &[Bounds], triangle: &[bool]) -> (WideBvh, Vec<u32>) {
         let aabbs: Vec<Aabb> = boxes.iter().map(|&(lo, hi)| Aabb::new(lo, hi)).collect();
         let p = BvhBuildParams::medium_build();
         let bvh2 = PlocBuilder::with_capacity(aabbs.len()).build(
@@ -311,30 +284,8 @@ mod tests {
             p.sort_precision,
             p.search_depth_threshold,
         );
-        collapse(&bvh2, boxes, &block_of(boxes, triangle, spheres))
-    }
-
-    /// The leaves' view of the test scenes' primitives: triangles, and the rest
-    /// spheres (the box's centre and half its width) when `spheres`, else primitives
-    /// tested alone.
-    fn block_of<'a>(
-        boxes: &'a [Bounds],
-        triangle: &'a [bool],
-        spheres: bool,
-    ) -> impl Fn(usize) -> Option<BlockPrim> + 'a {
-        move |i| {
-            if triangle[i] {
-                Some(BlockPrim::Triangle(([Vec3A::ZERO; 3], Vec3A::Z, 0)))
-            } else {
-                let r = (boxes[i].1.x - boxes[i].0.x) / 2.0;
-                spheres.then_some(BlockPrim::Sphere(LeafSphere {
-                    center: (boxes[i].0 + boxes[i].1) / 2.0,
-                    radius2: r * r,
-                    material: 0,
-                    inside_only: false,
-                }))
-            }
-        }
+        let tri = |i: usize| triangle[i].then_some(([Vec3A::ZERO; 3], Vec3A::Z, 0));
+        collapse(&bvh2, boxes, &tri)
     }
 
     #[test]
@@ -351,26 +302,22 @@ mod tests {
             (32, 300),
             (0, 500),
         ] {
-            for blocked in [false, true] {
-                let (boxes, triangle) = scene(side, spheres);
-                let (bvh, order) = built(&boxes, &triangle, blocked);
-                let mut seen: Vec<u32> = leaves(&bvh, &order, &boxes, &triangle, blocked).concat();
-                seen.sort_unstable();
-                assert_eq!(seen, (0..boxes.len() as u32).collect::<Vec<_>>(), "{side}, {spheres}");
-                let mut sorted = order.clone();
-                sorted.sort_unstable();
-                assert_eq!(sorted, seen, "the leaf order is not a permutation");
-            }
+            let (boxes, triangle) = scene(side, spheres);
+            let (bvh, order) = built(&boxes, &triangle);
+            let mut seen: Vec<u32> = leaves(&bvh, &order, &boxes, &triangle).concat();
+            seen.sort_unstable();
+            assert_eq!(seen, (0..boxes.len() as u32).collect::<Vec<_>>(), "{side}, {spheres}");
+            let mut sorted = order.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, seen, "the leaf order is not a permutation");
         }
         // Triangle leaves are filled: obvhs's own collapse averaged 1.6 triangles
-        // per leaf on a 2,024-triangle mesh. Spheres tested 4-wide fill theirs too.
-        for (side, spheres) in [(32, 0)] {
-            let (boxes, triangle) = scene(side, spheres);
-            let (bvh, order) = built(&boxes, &triangle, true);
-            let l = leaves(&bvh, &order, &boxes, &triangle, true);
-            let mean = boxes.len() as f64 / l.len() as f64;
-            assert!(mean >= 2.5, "{mean} primitives per leaf ({side}, {spheres})");
-        }
+        // per leaf on a 2,024-triangle mesh.
+        let (boxes, triangle) = scene(32, 0);
+        let (bvh, order) = built(&boxes, &triangle);
+        let l = leaves(&bvh, &order, &boxes, &triangle);
+        let mean = boxes.len() as f64 / l.len() as f64;
+        assert!(mean >= 2.5, "{mean} triangles per leaf");
     }
 
     #[test]
@@ -390,12 +337,11 @@ mod tests {
                 primitive_indices: (0..n as u32).collect(),
                 ..Bvh2::default()
             };
-            for blocked in [false, true] {
-                let (bvh, order) = collapse(&bvh2, &boxes, &block_of(&boxes, &triangle, blocked));
-                let mut seen = leaves(&bvh, &order, &boxes, &triangle, blocked).concat();
-                seen.sort_unstable();
-                assert_eq!(seen, (0..n as u32).collect::<Vec<_>>());
-            }
+            let tri = |i: usize| triangle[i].then_some(([Vec3A::ZERO; 3], Vec3A::Z, 0));
+            let (bvh, order) = collapse(&bvh2, &boxes, &tri);
+            let mut seen = leaves(&bvh, &order, &boxes, &triangle).concat();
+            seen.sort_unstable();
+            assert_eq!(seen, (0..n as u32).collect::<Vec<_>>());
         }
     }
 }

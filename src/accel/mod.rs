@@ -28,7 +28,7 @@ mod instance;
 mod wide;
 
 pub use instance::Instance;
-use wide::{BlockPrim, LeafSphere, NodeRay, WideBvh};
+use wide::{NodeRay, WideBvh};
 
 /// Padding of each primitive's box, relative to its own coordinates: bounds such as a
 /// sphere's centre ± radius are rounded, and this covers that rounding many times.
@@ -186,19 +186,11 @@ impl Accel {
         ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
         let corners: Vec<(Vec3A, Vec3A)> = boxes.iter().map(|b| (b.0.min, b.0.max)).collect();
         let attributes = &self.attributes;
-        // What the leaves test 4-wide: triangles, and spheres in world space (an
-        // ellipsoid's test takes its own space).
-        let block = |i: usize| match &prims[i].0 {
-            Primitive::Triangle(t) => Some(BlockPrim::Triangle((t.p, t.outward(attributes), t.material))),
-            Primitive::Sphere(s) if s.transform.is_none() => Some(BlockPrim::Sphere(LeafSphere {
-                center: s.center,
-                radius2: s.radius * s.radius,
-                material: s.material,
-                inside_only: s.inside_only,
-            })),
+        let triangle = |i: usize| match &prims[i].0 {
+            Primitive::Triangle(t) => Some((t.p, t.outward(attributes), t.material)),
             _ => None,
         };
-        let (bvh, order) = collapse::collapse(&bvh2, &corners, &block);
+        let (bvh, order) = collapse::collapse(&bvh2, &corners, &triangle);
         // Lay the primitives out in leaf order, so that a leaf index is a primitive
         // index.
         let first = self.prims.len();

@@ -35,17 +35,15 @@ use std::ops::ControlFlow;
 /// Lanes per node.
 pub const WIDTH: usize = 8;
 
-/// A leaf reference: this bit set, and either [`BLOCKS`] and the index of a
-/// [`TriangleLeaf`] (or, with [`SPHERES`], of a [`SphereLeaf`]) in the low 28 bits,
-/// or the first primitive in the bits above a two-bit count.
+/// A leaf reference: this bit set, and either [`TRIANGLES`] and the index of a
+/// [`TriangleLeaf`] in the low 30 bits, or the first primitive in the bits above a
+/// two-bit count.
 const LEAF: u32 = 1 << 31;
-const BLOCKS: u32 = 1 << 30;
-/// In a [`BLOCKS`] reference: the leaf is two blocks, this one and the next (five to
-/// eight primitives), so that a subtree of up to eight costs no node.
+const TRIANGLES: u32 = 1 << 30;
+/// In a [`TRIANGLES`] reference: the leaf is two [`TriangleLeaf`]s, this one and the
+/// next (five to eight triangles), so that a subtree of up to eight costs no node.
 const PAIR: u32 = 1 << 29;
-/// In a [`BLOCKS`] reference: the blocks are [`SphereLeaf`]s.
-const SPHERES: u32 = 1 << 28;
-const INDEX: u32 = SPHERES - 1;
+const INDEX: u32 = PAIR - 1;
 
 /// The most primitives one tree may hold, so that a leaf reference has room for its
 /// first primitive ([`super::Accel::build`] splits larger sets).
@@ -73,93 +71,6 @@ pub struct WideNode {
 pub struct WideBvh {
     nodes: Vec<WideNode>,
     triangles: Vec<TriangleLeaf>,
-    spheres: Vec<SphereLeaf>,
-}
-
-/// A block of up to four spheres in world space, their centres and squared radii as
-/// lanes, so that one 4-wide test finds the crossings of all four.
-#[derive(Clone, Debug)]
-pub struct SphereLeaf {
-    center: [Vec4; 3],
-    radius2: Vec4,
-    material: [u32; 4],
-    /// The lanes whose sphere shows only its inside (an NFF sphere of negative
-    /// radius): the crossing where a ray enters does not count.
-    inside_only: u32,
-    /// The leaf's first primitive; lane i is primitive `first + i`.
-    first: u32,
-    /// Which lanes hold a sphere.
-    used: u32,
-}
-
-/// What the 4-wide test found in a sphere leaf ([`SphereLeaf::test`]): per lane, the
-/// two roots in order, and the lanes where each is a crossing in `(0, tmax)`.
-struct SphereTest {
-    near: [f32; 4],
-    far: [f32; 4],
-    enters: u32,
-    leaves: u32,
-}
-
-impl SphereLeaf {
-    /// The crossings in `(0, tmax)` of each lane's sphere, computed with the very
-    /// operations, in the same order, of `crate::geometry::Sphere::crossings` for a
-    /// sphere in world space (glam's dot product adds x and y, then z; square root
-    /// and division are correctly rounded in both), so the same bits: the
-    /// discriminant, the stable root `q = −b − sign(b)·√disc`, the roots `c/q` and
-    /// `q` in order. Where the scalar code returns early (no real root, or q = 0,
-    /// which it gives as two roots at 0), these lanes yield no crossing either: a
-    /// NaN or zero or infinite root fails `0 < t < tmax`, as the scalar one does.
-    #[inline(always)]
-    fn test(&self, o: Vec3A, d: Vec3A, tmax: f32) -> SphereTest {
-        let f = [0, 1, 2].map(|a| Vec4::splat(o[a]) - self.center[a]);
-        let d = [0, 1, 2].map(|a| Vec4::splat(d[a]));
-        let b = (f[0] * d[0] + f[1] * d[1]) + f[2] * d[2];
-        let perp = [0, 1, 2].map(|a| f[a] - d[a] * b);
-        let disc = self.radius2 - ((perp[0] * perp[0] + perp[1] * perp[1]) + perp[2] * perp[2]);
-        let real = !disc.cmplt(Vec4::ZERO).bitmask() & self.used;
-        if real == 0 {
-            return SphereTest {
-                near: [0.0; 4],
-                far: [0.0; 4],
-                enters: 0,
-                leaves: 0,
-            };
-        }
-        let c = ((f[0] * f[0] + f[1] * f[1]) + f[2] * f[2]) - self.radius2;
-        let q = -b - disc.sqrt().copysign(b);
-        let (t0, t1) = (c / q, q);
-        let ordered = t0.cmple(t1);
-        let near = Vec4::select(ordered, t0, t1);
-        let far = Vec4::select(ordered, t1, t0);
-        let (zero, tmax) = (Vec4::ZERO, Vec4::splat(tmax));
-        let inside = |t: Vec4| (t.cmpgt(zero) & t.cmplt(tmax)).bitmask() & real;
-        SphereTest {
-            near: near.to_array(),
-            far: far.to_array(),
-            enters: inside(near) & !self.inside_only,
-            leaves: inside(far),
-        }
-    }
-}
-
-/// What a leaf holds of a primitive it tests 4-wide: a triangle (its vertices,
-/// outward normal and material), or a sphere in world space (its centre and squared
-/// radius).
-#[derive(Clone, Copy, Debug)]
-pub enum BlockPrim {
-    Triangle(LeafTriangle),
-    Sphere(LeafSphere),
-}
-
-/// What a leaf needs of a sphere in world space.
-#[derive(Clone, Copy, Debug)]
-pub struct LeafSphere {
-    pub center: Vec3A,
-    /// The radius squared, as the sphere's own test computes it.
-    pub radius2: f32,
-    pub material: u32,
-    pub inside_only: bool,
 }
 
 /// A block of up to four triangles (a leaf holds one or two), their vertices as lanes (`v[vertex][axis]`), so
@@ -184,7 +95,6 @@ pub struct TriangleLeaf {
 pub(super) enum Child {
     Node(u32),
     Triangles { first: u32, count: u32 },
-    Spheres { first: u32, count: u32 },
     Others { first: u32, count: u32 },
 }
 
@@ -465,96 +375,32 @@ impl WideBvh {
     }
 
     /// The reference to a leaf of the primitives `ids` (at most three, or eight
-    /// triangles, or eight spheres), which sit at positions `first..` of the leaf
-    /// order: one or two [`TriangleLeaf`]s when they are all triangles, or
-    /// [`SphereLeaf`]s when they are all spheres, the second from `ids[split..]` when
-    /// there are more than four (`split` is then in `len - 4..=4`), else a plain
-    /// leaf. `block` is by the primitive's index in `ids`.
+    /// triangles), which sit at positions `first..` of the leaf order: one or two
+    /// [`TriangleLeaf`]s when they are all triangles, the second from `ids[split..]`
+    /// when there are more than four (`split` is then in `len - 4..=4`), else a plain
+    /// leaf. `triangle` is by the primitive's index in `ids`.
     pub(super) fn leaf(
         &mut self,
         first: u32,
         ids: &[u32],
         split: usize,
-        block: &dyn Fn(usize) -> Option<BlockPrim>,
+        triangle: &dyn Fn(usize) -> Option<LeafTriangle>,
     ) -> u32 {
-        let plain = LEAF | (first << 2) | ids.len() as u32;
-        if ids.is_empty() || ids.len() > 8 {
-            return plain;
+        let tris: Option<Vec<LeafTriangle>> = ids.iter().map(|&i| triangle(i as usize)).collect();
+        // (A tree holds at most MAX_PRIMITIVES, so the index of a TriangleLeaf fits
+        // in INDEX.)
+        let Some(tris) = tris.filter(|t| t.len() <= 8) else {
+            return LEAF | (first << 2) | ids.len() as u32;
+        };
+        let index = self.triangles.len() as u32;
+        if tris.len() <= 4 {
+            self.block(first, &tris);
+            return LEAF | TRIANGLES | index;
         }
-        let prims: Option<Vec<BlockPrim>> = ids.iter().map(|&i| block(i as usize)).collect();
-        let Some(prims) = prims else { return plain };
-        let tris: Option<Vec<LeafTriangle>> = prims
-            .iter()
-            .map(|p| match p {
-                BlockPrim::Triangle(t) => Some(*t),
-                BlockPrim::Sphere(_) => None,
-            })
-            .collect();
-        let spheres: Option<Vec<LeafSphere>> = prims
-            .iter()
-            .map(|p| match p {
-                BlockPrim::Sphere(s) => Some(*s),
-                BlockPrim::Triangle(_) => None,
-            })
-            .collect();
-        let split = split.clamp(ids.len().saturating_sub(4), 4);
-        let pair = if ids.len() > 4 { PAIR } else { 0 };
-        // (A tree holds at most MAX_PRIMITIVES, so the index of a block fits in
-        // INDEX.)
-        if let Some(tris) = tris {
-            let index = self.triangles.len() as u32;
-            if tris.len() <= 4 {
-                self.block(first, &tris);
-            } else {
-                self.block(first, &tris[..split]);
-                self.block(first + split as u32, &tris[split..]);
-            }
-            return LEAF | BLOCKS | pair | index;
-        }
-        let Some(spheres) = spheres else { return plain };
-        let index = self.spheres.len() as u32;
-        if spheres.len() <= 4 {
-            self.sphere_block(first, &spheres);
-        } else {
-            self.sphere_block(first, &spheres[..split]);
-            self.sphere_block(first + split as u32, &spheres[split..]);
-        }
-        LEAF | BLOCKS | SPHERES | pair | index
-    }
-
-    /// Append a [`SphereLeaf`] of up to four spheres, from position `first`.
-    fn sphere_block(&mut self, first: u32, spheres: &[LeafSphere]) {
-        let mut center = [[0.0f32; 4]; 3];
-        let mut radius2 = [0.0f32; 4];
-        let mut material = [0; 4];
-        let mut inside_only = 0;
-        for (lane, s) in spheres.iter().enumerate() {
-            for axis in 0..3 {
-                center[axis][lane] = s.center[axis];
-            }
-            radius2[lane] = s.radius2;
-            material[lane] = s.material;
-            inside_only |= u32::from(s.inside_only) << lane;
-        }
-        self.spheres.push(SphereLeaf {
-            center: center.map(Vec4::from_array),
-            radius2: Vec4::from_array(radius2),
-            material,
-            inside_only,
-            first,
-            used: (1 << spheres.len()) - 1,
-        });
-    }
-
-    /// The blocks of the sphere leaf `reference`, counting their spheres in `tests`.
-    #[inline(always)]
-    fn sphere_blocks(&self, reference: u32, tests: &mut u64) -> &[SphereLeaf] {
-        let index = (reference & INDEX) as usize;
-        let blocks = &self.spheres[index..=index + usize::from(reference & PAIR != 0)];
-        for b in blocks {
-            *tests += u64::from(b.used.count_ones());
-        }
-        blocks
+        let split = split.clamp(tris.len() - 4, 4);
+        self.block(first, &tris[..split]);
+        self.block(first + split as u32, &tris[split..]);
+        LEAF | TRIANGLES | PAIR | index
     }
 
     /// Append a [`TriangleLeaf`] of up to four triangles, from position `first`.
@@ -618,27 +464,7 @@ impl WideBvh {
         // The node or leaf being visited; the stack holds the rest, nearest on top.
         let mut current = 0u32;
         loop {
-            if current & (LEAF | BLOCKS | SPHERES) == LEAF | BLOCKS | SPHERES {
-                for leaf in self.sphere_blocks(current, tests) {
-                    let found = leaf.test(woop.o, woop.d, *tmax);
-                    let mut lanes = found.enters | found.leaves;
-                    while lanes != 0 {
-                        let i = lanes.trailing_zeros() as usize;
-                        lanes &= lanes - 1;
-                        // The nearer root if it counts, else the farther; against a
-                        // tmax an earlier lane lowered, the one the scalar test then
-                        // gives (the nearer root lies below the farther).
-                        let t = if found.enters & (1 << i) != 0 {
-                            found.near[i]
-                        } else {
-                            found.far[i]
-                        };
-                        if t < *tmax {
-                            visit(leaf.first as usize + i, Some(TriangleHit { t, b: [0.0; 3] }), tmax);
-                        }
-                    }
-                }
-            } else if current & (LEAF | BLOCKS) == LEAF | BLOCKS {
+            if current & (LEAF | TRIANGLES) == LEAF | TRIANGLES {
                 let index = (current & INDEX) as usize;
                 for leaf in &self.triangles[index..=index + usize::from(current & PAIR != 0)] {
                     *tests += u64::from(leaf.used.count_ones());
@@ -719,43 +545,7 @@ impl WideBvh {
         let mut stack = Stack::new();
         let mut current = 0u32;
         loop {
-            if current & (LEAF | BLOCKS | SPHERES) == LEAF | BLOCKS | SPHERES {
-                for leaf in self.sphere_blocks(current, tests) {
-                    let found = leaf.test(woop.o, woop.d, tmax);
-                    let mut lanes = found.enters | found.leaves;
-                    while lanes != 0 {
-                        let i = lanes.trailing_zeros() as usize;
-                        lanes &= lanes - 1;
-                        let (id, m) = (leaf.first as usize + i, leaf.material[i]);
-                        // Where the ray enters, then where it leaves, as the scalar
-                        // test hands them on.
-                        if found.enters & (1 << i) != 0 {
-                            visit(
-                                id,
-                                Some((
-                                    m,
-                                    Cross {
-                                        t: found.near[i],
-                                        entering: true,
-                                    },
-                                )),
-                            )?;
-                        }
-                        if found.leaves & (1 << i) != 0 {
-                            visit(
-                                id,
-                                Some((
-                                    m,
-                                    Cross {
-                                        t: found.far[i],
-                                        entering: false,
-                                    },
-                                )),
-                            )?;
-                        }
-                    }
-                }
-            } else if current & (LEAF | BLOCKS) == LEAF | BLOCKS {
+            if current & (LEAF | TRIANGLES) == LEAF | TRIANGLES {
                 let index = (current & INDEX) as usize;
                 for leaf in &self.triangles[index..=index + usize::from(current & PAIR != 0)] {
                     *tests += u64::from(leaf.used.count_ones());
@@ -819,14 +609,7 @@ impl WideBvh {
                 let child = if r & LEAF == 0 {
                     stack.push(r);
                     Child::Node(r)
-                } else if r & (BLOCKS | SPHERES) == BLOCKS | SPHERES {
-                    let index = (r & INDEX) as usize;
-                    let blocks = &self.spheres[index..=index + usize::from(r & PAIR != 0)];
-                    Child::Spheres {
-                        first: blocks[0].first,
-                        count: blocks.iter().map(|b| b.used.count_ones()).sum(),
-                    }
-                } else if r & BLOCKS != 0 {
+                } else if r & TRIANGLES != 0 {
                     let index = (r & INDEX) as usize;
                     let blocks = &self.triangles[index..=index + usize::from(r & PAIR != 0)];
                     Child::Triangles {
@@ -861,7 +644,7 @@ impl WideBvh {
             areas += area(b);
             match child {
                 Child::Node(_) => inner += 1,
-                Child::Triangles { count, .. } | Child::Spheres { count, .. } | Child::Others { count, .. } => {
+                Child::Triangles { count, .. } | Child::Others { count, .. } => {
                     leaves += 1;
                     prims += count as usize;
                 }
