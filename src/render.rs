@@ -231,7 +231,11 @@ fn trace_sample<const N: usize>(
     if transparent_background && sample.first.is_none() {
         sample.l = SampledSpectrum::ZERO;
     }
-    let xyz = wl.to_xyz(&sample.l);
+    // A miss sees the background, whose XYZ per packet the integrator keeps.
+    let xyz = match (&sample.first, transparent_background) {
+        (None, false) => integrator.background_xyz(wl).unwrap_or_else(|| wl.to_xyz(&sample.l)),
+        _ => wl.to_xyz(&sample.l),
+    };
     (tally.finite(&xyz, at).then_some(xyz), sample)
 }
 

@@ -82,6 +82,8 @@ pub struct Integrator<'a> {
     materials: Vec<MaterialTables>,
     lights: Vec<LightTables>,
     background: Tabulated,
+    /// The background's XYZ for each of the sampler's packets.
+    background_xyz: Vec<[f64; 3]>,
     /// Read before every ray: true stops the render (Ctrl-C), so that one pixel whose
     /// ray tree is exponential does not hold the render up.
     stop: &'a (dyn Fn() -> bool + Sync),
@@ -295,6 +297,9 @@ impl<'a> Integrator<'a> {
             })
             .collect();
         let background = tab(&scene.background);
+        // What a camera ray that misses adds, per packet: the same sum `to_xyz`
+        // makes of the same spectrum (every lane width gives the same bits), once.
+        let background_xyz = sampler.tabulate(|wl| wl.to_xyz(&background.get::<MAX_WAVELENGTHS>(wl)));
         Integrator {
             scene,
             max_depth: settings.max_depth,
@@ -308,6 +313,7 @@ impl<'a> Integrator<'a> {
             materials,
             lights,
             background,
+            background_xyz,
             stop: &|| false,
             keep_terms: false,
             basis,
@@ -329,6 +335,16 @@ impl<'a> Integrator<'a> {
     /// is then thrown away).
     pub fn with_stop(self, stop: &'a (dyn Fn() -> bool + Sync)) -> Integrator<'a> {
         Integrator { stop, ..self }
+    }
+
+    /// The XYZ of the background seen in the packet `wl`, [`Wavelengths::to_xyz`]
+    /// of its radiance, looked up rather than summed; None for a packet the render's
+    /// sampler did not build.
+    #[inline]
+    pub fn background_xyz(&self, wl: &Wavelengths) -> Option<[f64; 3]> {
+        self.sampler
+            .index_of(wl)
+            .and_then(|i| self.background_xyz.get(i).copied())
     }
 
     /// The wavelength packets of this render; camera rays must draw from these for

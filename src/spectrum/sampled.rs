@@ -340,6 +340,19 @@ impl WavelengthSampler {
         self.id
     }
 
+    /// `f` of every packet this sampler can return, in index order, to be looked up
+    /// with [`WavelengthSampler::index_of`].
+    pub fn tabulate<T>(&self, f: impl Fn(&Wavelengths) -> T) -> Vec<T> {
+        self.packets.iter().map(f).collect()
+    }
+
+    /// The index of `wl` among this sampler's packets; None for a packet it did not
+    /// build.
+    #[inline]
+    pub fn index_of(&self, wl: &Wavelengths) -> Option<usize> {
+        (wl.sampler == self.id && self.id != NO_SAMPLER).then_some(wl.index as usize)
+    }
+
     /// The packet for one sample, from its jitter `u` in [0, 1): the sample's own
     /// stratum of the pixel's samples plus a uniform offset within it (see
     /// `sampler::jitter`). Quadrature ignores it.
