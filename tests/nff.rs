@@ -660,3 +660,76 @@ fn a_ring_object_is_the_edge_midpoints_of_a_dodecahedron() {
         assert!(d[4] > radius / phi * 1.1, "point {i} has a fifth nearest neighbour");
     }
 }
+
+/// A wall on y = 0 covering x ≥ 0.3 − 0.6 z in front of the camera (a slanted edge,
+/// so that every corner row differs), in an image of odd, unequal sides, rendered the
+/// SPD's way on `threads` threads.
+fn half_wall(threads: usize) -> (Scene, snell::render::Rendered) {
+    let text = "v\nfrom 0 -10 0\nat 0 0 0\nup 0 0 1\nangle 40\nhither 1\nresolution 9 5\n\
+                b 0.2 0.3 0.4\nl 0 -10 0\nf 1 1 1 1 0 1 0 1\n\
+                p 4\n60.3 0 -100\n200 0 -100\n200 0 100\n-59.7 0 100\n";
+    let scene = nff(text).unwrap();
+    let o = RenderOptions {
+        spd: true,
+        ..Default::default()
+    };
+    let settings = RenderSettings::for_scene(&o, &scene).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let r = pool.install(|| render(&scene, &settings, &|| {}));
+    (scene, r)
+}
+
+#[test]
+fn spd_pixels_are_the_mean_of_their_four_corners() {
+    let (scene, r) = half_wall(2);
+    let (w, h) = (9u32, 5u32);
+    assert_eq!((r.film.width, r.film.height), (w, h));
+    // Which corner rays meet the wall, from the camera's own rays and the plane,
+    // not from the renderer's walk.
+    let camera = scene.camera.with_resolution(w, h);
+    let hits = |x: u32, y: u32| {
+        let ray = camera.ray(x as f32, y as f32);
+        let t = -ray.o.y / ray.d.y;
+        let p = ray.o + ray.d * t;
+        let edge = 0.3 - 0.6 * p.z;
+        // No corner lies within 0.05 of the edge, so rounding cannot decide one.
+        assert!(
+            (p.x - edge).abs() > 0.05,
+            "corner ({x}, {y}) at {p}, the edge at x = {edge}"
+        );
+        t > 0.0 && p.x >= edge
+    };
+    let mut partial = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let corners = [hits(x, y), hits(x + 1, y), hits(x, y + 1), hits(x + 1, y + 1)];
+            let expected = corners.iter().filter(|&&c| c).count() as f32 / 4.0;
+            let got = r.film.coverage[(y * w + x) as usize];
+            assert_eq!(got, expected, "pixel ({x}, {y})");
+            partial += usize::from(expected > 0.0 && expected < 1.0);
+        }
+    }
+    // The edge crosses the image: some pixels are partly covered.
+    assert!(partial >= h as usize, "{partial} partly covered pixels");
+    // The same bits on one thread.
+    let (_, one) = half_wall(1);
+    assert_eq!(one.film.xyz, r.film.xyz);
+    assert_eq!(one.film.coverage, r.film.coverage);
+}
+
+#[test]
+fn an_spd_render_stopped_at_any_point_returns_nothing() {
+    let scene = nff(&format!(
+        "{VIEW}b 0.2 0.3 0.4\nl 0 -10 0\nf 1 1 1 1 0 1 0 1\ns 0 0 0 1\n"
+    ))
+    .unwrap();
+    let settings = spd_settings(&scene, 24);
+    for after in [0usize, 1, 7, 100, 400] {
+        let calls = std::sync::atomic::AtomicUsize::new(0);
+        let stop = || calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed) >= after;
+        let r = snell::render::render_until(&scene, &settings, &|| {}, &stop);
+        assert!(r.is_none(), "stopped after {after} checks");
+    }
+    // Never stopped, it renders.
+    assert!(snell::render::render_until(&scene, &settings, &|| {}, &|| false).is_some());
+}
