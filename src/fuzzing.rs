@@ -5,8 +5,9 @@
 //!
 //! A scene that parses is also rendered, at 3×2 pixels, four wavelengths and depth 3,
 //! so the fuzzers reach the integrator and the BVH with what the parsers let through:
-//! once plainly, once with every pass, Cryptomatte and spectral bins, through the
-//! scene's own filter (box unless it says otherwise) into a crop of the middle column.
+//! once plainly, once the SPD's way (a ray per pixel corner), once with every pass,
+//! Cryptomatte and spectral bins, through the scene's own filter (box unless it says
+//! otherwise) into a crop of the middle column.
 
 use crate::geometry::{Geometry, Transform, read_obj};
 use crate::options::RenderOptions;
@@ -35,6 +36,16 @@ fn render_small(scene: &Scene) {
         max_depth: Some(3),
         ..Default::default()
     };
+    // And the SPD's way: one ray per pixel corner, each pixel row averaged as soon as
+    // its two corner rows are done.
+    let spd = RenderOptions {
+        spd: true,
+        wavelengths: Some(4),
+        ..options.clone()
+    };
+    if let Ok(settings) = RenderSettings::for_scene(&spd, scene) {
+        let _ = render(scene, &settings, &|| {});
+    }
     if let Ok(settings) = RenderSettings::for_scene(&options, scene) {
         let _ = render(scene, &settings, &|| {});
         let layers = crate::film::Layers {
