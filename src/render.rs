@@ -517,7 +517,8 @@ fn render_corners(
     }
     let mut total = Tally::default();
     for tally in &tallies {
-        total.add(tally.get().expect("every row is rendered"));
+        // (Every job sets its row's tally; a missing one would mean no render.)
+        total.add(tally.get()?);
     }
     let film = Film::beauty(settings.width, settings.height, xyz, coverage);
     Some(total.into_rendered(film, &integrator, spectral_time, start))
