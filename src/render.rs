@@ -418,6 +418,8 @@ fn corner_row<const N: usize>(
     (corners, tally)
 }
 
+/// A corner row's slot, locked (a poisoned lock still holds whole rows: each is
+/// stored in one assignment).
 fn lock_row(m: &Mutex<Option<Vec<Corner>>>) -> std::sync::MutexGuard<'_, Option<Vec<Corner>>> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }

@@ -188,8 +188,7 @@ const ONES_THEN_ZEROS: [f32; 2 * MAX_WAVELENGTHS] = {
 
 impl Wavelengths {
     /// 1 on the packet's lanes and 0 on the unused ones, in `N` lanes: a copy out of
-    /// a constant (building it lane by lane compiled to 32 inserts, 5% of an SPD
-    /// render's time on tetra).
+    /// a constant (built lane by lane, it compiled to 32 inserts).
     #[inline]
     pub fn ones<const N: usize>(&self) -> SampledSpectrum<N> {
         let start = MAX_WAVELENGTHS - self.n.min(MAX_WAVELENGTHS);
