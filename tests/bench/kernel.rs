@@ -19,7 +19,8 @@
 //! `REPEATS` passes over the rays. `cargo bench --bench kernel -- N` runs only the
 //! meshes of at most N triangles. With `KERNEL_COUNTS` set it also prints, on
 //! stderr, each tree's shape, the node visits and tests per ray, and both kernels'
-//! speed on rays that miss the mesh (the fixed cost of a ray).
+//! speed on rays that miss the mesh (the fixed cost of a ray). With
+//! `KERNEL_SNELL_ONLY` set it runs snell alone, for quick comparisons of two builds.
 
 use glam::Vec3A;
 use snell::accel::{Accel, Crossing};
@@ -241,6 +242,9 @@ fn write_rays(path: &Path, set: &RaySet) {
 
 /// The Embree harness, compiled into `dir`, or None without Embree or a C compiler.
 fn embree_harness(dir: &Path) -> Option<std::path::PathBuf> {
+    if std::env::var_os("KERNEL_SNELL_ONLY").is_some() {
+        return None;
+    }
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bench/embree.c");
     let exe = dir.join("embree_kernel");
     let ok = Command::new("cc")
