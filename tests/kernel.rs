@@ -1,7 +1,8 @@
 //! The BVH kernel (src/accel/wide.rs) against a brute-force f64 reference: the same
 //! closest hits on random rays through random triangle soups and spheres at scales
 //! from 1e-6 to 1e9, any hits that agree with the closest ones, leaves of one to
-//! four triangles, and rays that must end (infinite and NaN origins).
+//! four triangles, and rays that must end (infinite and NaN origins). `Accel::nearest`,
+//! the kernel's hit without its surface point, is checked to give the same hits.
 
 use glam::{DVec3, Vec3A};
 use snell::accel::{Accel, Crossing};
@@ -116,6 +117,13 @@ fn closest_hits_match_a_brute_force_f64_reference_at_every_scale() {
                     .collect();
                 hits.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let got = accel.closest_hit(&ray, f32::INFINITY);
+                // The kernel's hit alone is the same hit, to the bit.
+                let nearest = accel.nearest(&ray, f32::INFINITY, &mut Default::default());
+                assert_eq!(
+                    nearest.map(|n| (n.prim(), n.t().to_bits())),
+                    got.map(|h| (h.prim, h.t.to_bits())),
+                    "scale {scale}, n {n}: Accel::nearest against Accel::closest_hit"
+                );
                 let near_tie = hits.len() > 1 && (hits[1].0 - hits[0].0) <= 1e-5 * hits[0].0;
                 let near_edge = hits.first().is_some_and(|h| h.1 < 1e-5);
                 let grazing_miss = shapes.iter().any(|s| match s {

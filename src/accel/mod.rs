@@ -62,6 +62,25 @@ pub struct Accel {
     uvs: bool,
 }
 
+/// A ray's nearest hit, as [`Accel::nearest`] finds it.
+#[derive(Clone, Copy, Debug)]
+pub struct Nearest {
+    prim: u32,
+    hit: Hit,
+}
+
+impl Nearest {
+    /// The primitive hit, by its index in the BVH's leaf order.
+    pub fn prim(&self) -> u32 {
+        self.prim
+    }
+
+    /// The distance along the ray.
+    pub fn t(&self) -> f32 {
+        self.hit.t()
+    }
+}
+
 /// A primitive and its object, as the build moves them.
 type Item = (Primitive, u32);
 
@@ -258,6 +277,16 @@ impl Accel {
         closest_hit(self, ray, tmax, from, counts)
     }
 
+    /// The nearest hit before `tmax` as a traversal kernel reports it: which
+    /// primitive, how far, and where on it (a triangle's barycentrics), without the
+    /// surface point, normals and texture coordinates that [`Accel::closest_hit`]
+    /// builds from it. This is what Embree's `rtcIntersect1` does, and what the
+    /// kernel bench races against it (tests/bench/kernel.rs).
+    #[inline]
+    pub fn nearest(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<Nearest> {
+        nearest_only(self, ray, tmax, counts)
+    }
+
     /// Walk every surface crossing in `(0, tmax)` in no particular order, calling
     /// `visit` with the crossed primitive's material and the crossing, until it says
     /// stop. Returns true when the walk reached `tmax` without being stopped.
@@ -386,24 +415,7 @@ fn split_outliers(prims: Vec<Item>) -> (Vec<Item>, Vec<Item>) {
 #[inline(never)]
 fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayCounts) -> Option<SurfaceHit> {
     let r = TestRay::new(ray);
-    let mut best: Option<(usize, Hit)> = None;
-    let mut inner = RayCounts::default();
-    accel.walk_closest(&r, tmax, counts, |id, decided, tmax| {
-        if id as u32 == from {
-            return;
-        }
-        let hit = match decided {
-            Some(h) => Some(Hit::At { t: h.t, local: h.b }),
-            None => accel.prims[id].intersect(&r, *tmax, &mut inner),
-        };
-        if let Some(h) = hit {
-            *tmax = h.t();
-            best = Some((id, h));
-        }
-    });
-    counts.node_visits += inner.node_visits;
-    counts.prim_tests += inner.prim_tests;
-    let (id, h) = best?;
+    let (id, h) = nearest(accel, &r, tmax, from, counts)?;
     let mut hit = accel.prims[id].surface(&r, &h, &accel.attributes, accel.uvs);
     hit.object = accel.objects[id];
     match &accel.prims[id] {
@@ -414,6 +426,37 @@ fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayC
         _ => {}
     }
     Some(hit)
+}
+
+/// [`Accel::nearest`], out of line as [`closest_hit`] is.
+#[inline(never)]
+fn nearest_only(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<Nearest> {
+    let r = TestRay::new(ray);
+    nearest(accel, &r, tmax, NO_PRIM, counts).map(|(id, hit)| Nearest { prim: id as u32, hit })
+}
+
+/// The closest-hit walk and its primitive tests: the nearest primitive hit before
+/// `tmax` (other than `from`) and where.
+#[inline(always)]
+fn nearest(accel: &Accel, r: &TestRay, tmax: f32, from: u32, counts: &mut RayCounts) -> Option<(usize, Hit)> {
+    let mut best: Option<(usize, Hit)> = None;
+    let mut inner = RayCounts::default();
+    accel.walk_closest(r, tmax, counts, |id, decided, tmax| {
+        if id as u32 == from {
+            return;
+        }
+        let hit = match decided {
+            Some(h) => Some(Hit::At { t: h.t, local: h.b }),
+            None => accel.prims[id].intersect(r, *tmax, &mut inner),
+        };
+        if let Some(h) = hit {
+            *tmax = h.t();
+            best = Some((id, h));
+        }
+    });
+    counts.node_visits += inner.node_visits;
+    counts.prim_tests += inner.prim_tests;
+    best
 }
 
 #[inline(never)]

@@ -189,16 +189,25 @@ fn print_counts(kind: &str, counts: &RayCounts, rays: usize) {
     }
 }
 
-/// Mrays/s of closest hits, and the hit count.
-fn snell_closest(accel: &Accel, set: &RaySet) -> (f64, usize) {
+/// Mrays/s of closest hits, and the hit count: the kernel's hit alone
+/// ([`Accel::nearest`], as Embree's `rtcIntersect1` reports it), or with the surface
+/// point built from it (`surface`, [`Accel::closest_hit_counted`], what the renderer
+/// calls).
+fn snell_closest(accel: &Accel, set: &RaySet, surface: bool) -> (f64, usize) {
     let mut times = Vec::new();
     let mut hits = 0;
     for _ in 0..REPEATS {
         let mut counts = RayCounts::default();
         let start = Instant::now();
         hits = 0;
-        for (r, tmax) in &set.rays {
-            hits += accel.closest_hit_counted(r, *tmax, &mut counts).is_some() as usize;
+        if surface {
+            for (r, tmax) in &set.rays {
+                hits += accel.closest_hit_counted(r, *tmax, &mut counts).is_some() as usize;
+            }
+        } else {
+            for (r, tmax) in &set.rays {
+                hits += accel.nearest(r, *tmax, &mut counts).is_some() as usize;
+            }
         }
         times.push(start.elapsed().as_secs_f64());
         print_counts("closest", &counts, set.rays.len());
@@ -288,9 +297,9 @@ fn main() {
         eprintln!("Embree (libembree-dev) or cc is missing: snell's figures alone");
     }
     println!(
-        "| mesh | triangles | rays | snell closest Mrays/s | Embree closest | ratio | snell any-hit Mrays/s | Embree any-hit | ratio | hits (snell / Embree) |"
+        "| mesh | triangles | rays | snell closest Mrays/s | Embree closest | ratio | snell closest + surface | snell any-hit Mrays/s | Embree any-hit | ratio | hits (snell / Embree) |"
     );
-    println!("|---|---:|---|---:|---:|---:|---:|---:|---:|---|");
+    println!("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---|");
     let meshes: Vec<(&str, Vec<[Vec3A; 3]>)> = vec![
         ("bumpy sphere", bumpy_sphere(23)),
         ("tetra", tetra(5)),
@@ -332,7 +341,7 @@ fn main() {
             };
             eprintln!(
                 "missing rays: {:.2} Mrays/s closest, {:.2} any",
-                snell_closest(&accel, &away).0,
+                snell_closest(&accel, &away, false).0,
                 snell_any(&accel, &away).0
             );
             if let Some(exe) = &harness {
@@ -345,20 +354,21 @@ fn main() {
         }
         let segments = random_rays(lo, hi, 1, (hi - lo).length() * 0.25);
         for (kind, closest, any) in [("coherent", &camera, &shadow), ("random", &random, &segments)] {
-            let (sc, sh) = snell_closest(&accel, closest);
+            let (sc, sh) = snell_closest(&accel, closest, false);
+            let (ss, _) = snell_closest(&accel, closest, true);
             let (sa, so) = snell_any(&accel, any);
             match &harness {
                 Some(exe) => {
                     let (ec, eh, ea, eo) = embree(exe, dir.path(), &tris, closest, any);
                     println!(
-                        "| {name} | {} | {kind} | {sc:.2} | {ec:.2} | {:.2}× | {sa:.2} | {ea:.2} | {:.2}× | {sh}/{eh}, {so}/{eo} |",
+                        "| {name} | {} | {kind} | {sc:.2} | {ec:.2} | {:.2}× | {ss:.2} | {sa:.2} | {ea:.2} | {:.2}× | {sh}/{eh}, {so}/{eo} |",
                         tris.len(),
                         sc / ec,
                         sa / ea
                     );
                 }
                 None => println!(
-                    "| {name} | {} | {kind} | {sc:.2} | – | – | {sa:.2} | – | – | {sh}, {so} |",
+                    "| {name} | {} | {kind} | {sc:.2} | – | – | {ss:.2} | {sa:.2} | – | – | {sh}, {so} |",
                     tris.len()
                 ),
             }

@@ -12,17 +12,23 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 rows = []
+columns = None
 for line in open(sys.argv[1]):
     cells = [c.strip() for c in line.strip().strip("|").split("|")]
-    if len(cells) < 9 or not cells[1].isdigit():
+    if cells and cells[0] == "mesh":
+        # The header names the columns (the table has gained some over time).
+        columns = {name: i for i, name in enumerate(cells)}
         continue
+    if columns is None or len(cells) < len(columns) or not cells[1].isdigit():
+        continue
+    ratio = lambda a, b: float(cells[columns[a]]) / float(cells[columns[b]])
     rows.append(
         {
             "mesh": cells[0],
             "tris": int(cells[1]),
             "rays": cells[2],
-            "closest": float(cells[3]) / float(cells[4]),
-            "any": float(cells[6]) / float(cells[7]),
+            "closest": ratio("snell closest Mrays/s", "Embree closest"),
+            "any": ratio("snell any-hit Mrays/s", "Embree any-hit"),
         }
     )
 
