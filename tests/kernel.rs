@@ -6,7 +6,7 @@
 
 use glam::{DVec3, Vec3A};
 use snell::accel::{Accel, Crossing};
-use snell::geometry::{Geometry, Primitive, Ray, Sphere, Transform};
+use snell::geometry::{Geometry, Primitive, Ray, Sphere, SurfaceHit, Transform, Triangle, VertexAttributes, WoopRay};
 use snell::sampler::SampleRng;
 
 /// What the reference knows of a primitive, in f64.
@@ -174,6 +174,50 @@ fn closest_hits_match_a_brute_force_f64_reference_at_every_scale() {
                 "scale {scale}, n {n}: {ambiguous} ambiguous rays of {checked}"
             );
         }
+    }
+}
+
+/// The bits of what a closest hit tells the shading code.
+fn surface_bits(h: &SurfaceHit) -> Vec<u32> {
+    let mut bits = vec![h.t.to_bits(), h.material];
+    for v in [h.p, h.p_error, h.ng, h.ns] {
+        bits.extend(v.to_array().map(f32::to_bits));
+    }
+    bits.extend(h.uv.to_array().map(f32::to_bits));
+    bits
+}
+
+/// The surface point of a closest hit on a flat triangle, which `Accel::closest_hit`
+/// builds from the vertices its leaf test has just read, is the one the triangle
+/// builds from its own scalar test: the same bits, at every scale.
+#[test]
+fn surface_points_are_the_triangles_own() {
+    let mut rng = SampleRng::new(13, 0, 0);
+    for scale in [1e-4, 1.0, 1e6] {
+        let (accel, shapes) = soup(&mut rng, 2000, scale, DVec3::ZERO);
+        let mut checked = 0;
+        for _ in 0..5000 {
+            let o = point(&mut rng, scale * 1.6, DVec3::splat(-scale * 0.3)).as_vec3a();
+            let ray = Ray::new(o, direction(&mut rng).as_vec3a());
+            let Some(hit) = accel.closest_hit(&ray, f32::INFINITY) else {
+                continue;
+            };
+            let Shape::Triangle(v) = &shapes[hit.material as usize] else {
+                continue;
+            };
+            let triangle = Triangle {
+                p: v.map(|p| p.as_vec3a()),
+                attrs: None,
+                material: hit.material,
+            };
+            let own = triangle
+                .intersect(&WoopRay::new(&ray), f32::INFINITY)
+                .map(|t| triangle.surface(&t, &VertexAttributes::default()));
+            let own = own.unwrap_or_else(|| panic!("scale {scale}: the triangle's own test misses"));
+            assert_eq!(surface_bits(&hit), surface_bits(&own), "scale {scale}");
+            checked += 1;
+        }
+        assert!(checked > 1000, "scale {scale}: {checked} triangle hits");
     }
 }
 

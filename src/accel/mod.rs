@@ -13,7 +13,7 @@
 //! watertight triangle test, the analytic sphere and cone).
 
 use crate::geometry::{
-    Cross, Geometry, Hit, NO_PRIM, Primitive, Ray, SurfaceHit, TestRay, TriangleHit, VertexAttributes, gamma,
+    Cross, Geometry, Hit, NO_PRIM, Primitive, Ray, SurfaceHit, TestRay, Triangle, TriangleHit, VertexAttributes, gamma,
 };
 use crate::stats::RayCounts;
 use glam::Vec3A;
@@ -28,7 +28,7 @@ mod instance;
 mod wide;
 
 pub use instance::Instance;
-use wide::{NodeRay, WideBvh};
+use wide::{Decided, NodeRay, WideBvh};
 
 /// Padding of each primitive's box, relative to its own coordinates: bounds such as a
 /// sphere's centre ± radius are rounded, and this covers that rounding many times.
@@ -323,12 +323,12 @@ impl Accel {
     /// over every part, near to far, handed to `visit` with the current `tmax`, which
     /// it lowers at each hit. Counts node visits and primitive tests.
     #[inline(always)]
-    fn walk_closest(
-        &self,
+    fn walk_closest<'a>(
+        &'a self,
         ray: &TestRay,
         mut tmax: f32,
         counts: &mut RayCounts,
-        mut visit: impl FnMut(usize, Option<TriangleHit>, &mut f32),
+        mut visit: impl FnMut(usize, Option<Decided<'a>>, &mut f32),
     ) {
         let nray = NodeRay::new(ray.ray.o, ray.ray.d);
         let (mut nodes, mut tests) = (0u64, 0u64);
@@ -415,9 +415,26 @@ fn split_outliers(prims: Vec<Item>) -> (Vec<Item>, Vec<Item>) {
 #[inline(never)]
 fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayCounts) -> Option<SurfaceHit> {
     let r = TestRay::new(ray);
-    let (id, h) = nearest(accel, &r, tmax, from, counts)?;
-    let mut hit = accel.prims[id].surface(&r, &h, &accel.attributes, accel.uvs);
+    let (id, h, leaf) = nearest(accel, &r, tmax, from, counts)?;
+    let mut hit = match (leaf, &h) {
+        // A flat triangle the leaf test decided: its vertices from the leaf, which
+        // the walk has just read, not from the primitive, which would be a cache
+        // miss on a large mesh (the same values, so the same bits).
+        (Some(leaf), &Hit::At { t, local }) if accel.attributes.corners.is_empty() => {
+            let triangle = Triangle {
+                p: leaf.vertices(),
+                attrs: None,
+                material: leaf.material(),
+            };
+            triangle.surface(&TriangleHit { t, b: local }, &accel.attributes)
+        }
+        _ => accel.prims[id].surface(&r, &h, &accel.attributes, accel.uvs),
+    };
     hit.object = accel.objects[id];
+    if leaf.is_some() {
+        hit.prim = id as u32;
+        return Some(hit);
+    }
     match &accel.prims[id] {
         Primitive::Triangle(_) => hit.prim = id as u32,
         // A sphere, or a cone's lateral surface (one nappe: NFF refuses radii of mixed
@@ -432,26 +449,36 @@ fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayC
 #[inline(never)]
 fn nearest_only(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<Nearest> {
     let r = TestRay::new(ray);
-    nearest(accel, &r, tmax, NO_PRIM, counts).map(|(id, hit)| Nearest { prim: id as u32, hit })
+    nearest(accel, &r, tmax, NO_PRIM, counts).map(|(id, hit, _)| Nearest { prim: id as u32, hit })
 }
 
 /// The closest-hit walk and its primitive tests: the nearest primitive hit before
-/// `tmax` (other than `from`) and where.
+/// `tmax` (other than `from`), where, and when the leaf test decided it, the
+/// triangle's place in its leaf.
 #[inline(always)]
-fn nearest(accel: &Accel, r: &TestRay, tmax: f32, from: u32, counts: &mut RayCounts) -> Option<(usize, Hit)> {
-    let mut best: Option<(usize, Hit)> = None;
+fn nearest<'a>(
+    accel: &'a Accel,
+    r: &TestRay,
+    tmax: f32,
+    from: u32,
+    counts: &mut RayCounts,
+) -> Option<(usize, Hit, Option<Decided<'a>>)> {
+    let mut best: Option<(usize, Hit, Option<Decided<'a>>)> = None;
     let mut inner = RayCounts::default();
     accel.walk_closest(r, tmax, counts, |id, decided, tmax| {
         if id as u32 == from {
             return;
         }
         let hit = match decided {
-            Some(h) => Some(Hit::At { t: h.t, local: h.b }),
+            Some(d) => Some(Hit::At {
+                t: d.hit.t,
+                local: d.hit.b,
+            }),
             None => accel.prims[id].intersect(r, *tmax, &mut inner),
         };
         if let Some(h) = hit {
             *tmax = h.t();
-            best = Some((id, h));
+            best = Some((id, h, decided));
         }
     });
     counts.node_visits += inner.node_visits;

@@ -186,6 +186,31 @@ impl TriangleLeaf {
     }
 }
 
+/// A triangle hit that the 4-wide leaf test decided, and where the triangle lies in
+/// the leaf, whose vertices the walk has just read: building the surface point from
+/// them rather than from the primitive saves a cache miss per hit on a large mesh.
+#[derive(Clone, Copy)]
+pub struct Decided<'a> {
+    pub hit: TriangleHit,
+    leaf: &'a TriangleLeaf,
+    lane: usize,
+}
+
+impl Decided<'_> {
+    /// The triangle's vertices, the same values as its primitive's.
+    #[inline]
+    pub fn vertices(&self) -> [Vec3A; 3] {
+        let v = &self.leaf.v;
+        [0, 1, 2].map(|k| Vec3A::new(v[k][0][self.lane], v[k][1][self.lane], v[k][2][self.lane]))
+    }
+
+    /// The triangle's material.
+    #[inline]
+    pub fn material(&self) -> u32 {
+        self.leaf.material[self.lane]
+    }
+}
+
 /// What the 4-wide test found in a triangle leaf ([`TriangleLeaf::test`]).
 #[derive(Default)]
 struct LeafTest {
@@ -449,13 +474,13 @@ impl WideBvh {
     /// Children are visited near to far, and any entered beyond `tmax` when it is
     /// popped is skipped. Adds the node visits to `nodes`.
     #[inline(always)]
-    pub fn closest(
-        &self,
+    pub fn closest<'a>(
+        &'a self,
         ray: &NodeRay,
         woop: &WoopRay,
         tmax: &mut f32,
         (nodes, tests): (&mut u64, &mut u64),
-        mut visit: impl FnMut(usize, Option<TriangleHit>, &mut f32),
+        mut visit: impl FnMut(usize, Option<Decided<'a>>, &mut f32),
     ) {
         if self.nodes.is_empty() {
             return;
@@ -488,7 +513,7 @@ impl WideBvh {
                             t: found.t[i],
                             b: [found.b[0][i], found.b[1][i], found.b[2][i]],
                         };
-                        visit(id, Some(hit), tmax);
+                        visit(id, Some(Decided { hit, leaf, lane: i }), tmax);
                     }
                 }
             } else if current & LEAF != 0 {
