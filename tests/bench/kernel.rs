@@ -15,8 +15,9 @@
 //!
 //! Embree is the Debian `libembree-dev` package, for this benchmark only: the bench
 //! compiles tests/bench/embree.c with `cc` and runs it on the files it writes; with
-//! no Embree it prints snell's figures alone. Each figure is the median of
-//! `REPEATS` passes over the rays. `cargo bench --bench kernel -- N` runs only the
+//! no Embree it prints snell's figures alone. Each figure is the best of
+//! `KERNEL_ROUNDS` (default 3) rounds, which run snell's figures and Embree's in
+//! turn, of the median of `REPEATS` passes over the rays. `cargo bench --bench kernel -- N` runs only the
 //! meshes of at most N triangles. With `KERNEL_COUNTS` set it also prints, on
 //! stderr, each tree's shape, the node visits and tests per ray, and both kernels'
 //! speed on rays that miss the mesh (the fixed cost of a ray). With
@@ -32,6 +33,16 @@ use std::process::Command;
 use std::time::Instant;
 
 const REPEATS: usize = 5;
+
+/// Rounds of each comparison (`KERNEL_ROUNDS`, default 3); each figure is the best
+/// round's.
+fn rounds() -> usize {
+    std::env::var("KERNEL_ROUNDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3)
+        .max(1)
+}
 const SIDE: usize = 512;
 
 /// A sphere of radius 1 with a ripple, tessellated as an n × 2n latitude–longitude
@@ -354,12 +365,26 @@ fn main() {
         }
         let segments = random_rays(lo, hi, 1, (hi - lo).length() * 0.25);
         for (kind, closest, any) in [("coherent", &camera, &shadow), ("random", &random, &segments)] {
-            let (sc, sh) = snell_closest(&accel, closest, false);
-            let (ss, _) = snell_closest(&accel, closest, true);
-            let (sa, so) = snell_any(&accel, any);
+            // Rounds of every figure in turn, each figure its best round: a slow
+            // spell on this shared machine then costs one round of one side, not the
+            // comparison.
+            let (mut sc, mut ss, mut sa, mut ec, mut ea) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+            let (mut sh, mut so, mut eh, mut eo) = (0, 0, 0, 0);
+            for _ in 0..rounds() {
+                let c;
+                let a;
+                (c, sh) = snell_closest(&accel, closest, false);
+                sc = sc.max(c);
+                ss = ss.max(snell_closest(&accel, closest, true).0);
+                (a, so) = snell_any(&accel, any);
+                sa = sa.max(a);
+                if let Some(exe) = &harness {
+                    let (c, h, a, o) = embree(exe, dir.path(), &tris, closest, any);
+                    (ec, ea, eh, eo) = (ec.max(c), ea.max(a), h, o);
+                }
+            }
             match &harness {
-                Some(exe) => {
-                    let (ec, eh, ea, eo) = embree(exe, dir.path(), &tris, closest, any);
+                Some(_) => {
                     println!(
                         "| {name} | {} | {kind} | {sc:.2} | {ec:.2} | {:.2}× | {ss:.2} | {sa:.2} | {ea:.2} | {:.2}× | {sh}/{eh}, {so}/{eo} |",
                         tris.len(),
