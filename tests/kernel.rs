@@ -64,16 +64,28 @@ fn direction(rng: &mut SampleRng) -> DVec3 {
 /// A soup of `n` triangles and `n / 8` spheres in a cube of side `scale` at `at`,
 /// each primitive's material its own index, and the reference's copy of it.
 fn soup(rng: &mut SampleRng, n: usize, scale: f64, at: DVec3) -> (Accel, Vec<Shape>) {
+    let (accel, shapes, _) = soup_of_objects(rng, n, scale, at);
+    (accel, shapes)
+}
+
+/// [`soup`], its primitives in objects of seven, with each shape's object.
+fn soup_of_objects(rng: &mut SampleRng, n: usize, scale: f64, at: DVec3) -> (Accel, Vec<Shape>, Vec<u32>) {
     let mut g = Geometry::default();
     let mut shapes = Vec::new();
+    let mut objects = Vec::new();
+    let mut object = 0;
     let size = scale * 0.15;
     for _ in 0..n {
+        if shapes.len() % 7 == 0 {
+            object = g.begin_object();
+        }
         let c = point(rng, scale, at);
         let v = [0, 1, 2].map(|_| c + (point(rng, size, DVec3::ZERO) - DVec3::splat(size * 0.5)));
         let f = v.map(|p| p.as_vec3a());
         if g.add_triangle(f, shapes.len() as u32, None).is_ok() {
             // The reference sees the f32 vertices the BVH holds.
             shapes.push(Shape::Triangle(f.map(|p| p.as_dvec3())));
+            objects.push(object);
         }
     }
     for _ in 0..n / 8 {
@@ -86,8 +98,9 @@ fn soup(rng: &mut SampleRng, n: usize, scale: f64, at: DVec3) -> (Accel, Vec<Sha
             &Transform::IDENTITY,
         )));
         shapes.push(Shape::Sphere(c.as_dvec3(), r as f64));
+        objects.push(object);
     }
-    (Accel::build(g), shapes)
+    (Accel::build(g), shapes, objects)
 }
 
 /// 20,000 random rays per scale, from points in and around the soup: the kernel's
@@ -189,12 +202,13 @@ fn surface_bits(h: &SurfaceHit) -> Vec<u32> {
 
 /// The surface point of a closest hit on a flat triangle, which `Accel::closest_hit`
 /// builds from the vertices its leaf test has just read, is the one the triangle
-/// builds from its own scalar test: the same bits, at every scale.
+/// builds from its own scalar test: the same bits, at every scale; and the hit names
+/// the triangle's object, which the leaf holds too.
 #[test]
 fn surface_points_are_the_triangles_own() {
     let mut rng = SampleRng::new(13, 0, 0);
     for scale in [1e-4, 1.0, 1e6] {
-        let (accel, shapes) = soup(&mut rng, 2000, scale, DVec3::ZERO);
+        let (accel, shapes, objects) = soup_of_objects(&mut rng, 2000, scale, DVec3::ZERO);
         let mut checked = 0;
         for _ in 0..5000 {
             let o = point(&mut rng, scale * 1.6, DVec3::splat(-scale * 0.3)).as_vec3a();
@@ -215,6 +229,7 @@ fn surface_points_are_the_triangles_own() {
                 .map(|t| triangle.surface(&t, &VertexAttributes::default()));
             let own = own.unwrap_or_else(|| panic!("scale {scale}: the triangle's own test misses"));
             assert_eq!(surface_bits(&hit), surface_bits(&own), "scale {scale}");
+            assert_eq!(hit.object, objects[hit.material as usize], "scale {scale}: the object");
             checked += 1;
         }
         assert!(checked > 1000, "scale {scale}: {checked} triangle hits");

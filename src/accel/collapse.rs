@@ -284,7 +284,7 @@ mod tests {
             p.sort_precision,
             p.search_depth_threshold,
         );
-        let tri = |i: usize| triangle[i].then_some(([Vec3A::ZERO; 3], Vec3A::Z, 0));
+        let tri = |i: usize| triangle[i].then_some(([Vec3A::ZERO; 3], Vec3A::Z, 0, 0));
         collapse(&bvh2, boxes, &tri)
     }
 
@@ -337,7 +337,7 @@ mod tests {
                 primitive_indices: (0..n as u32).collect(),
                 ..Bvh2::default()
             };
-            let tri = |i: usize| triangle[i].then_some(([Vec3A::ZERO; 3], Vec3A::Z, 0));
+            let tri = |i: usize| triangle[i].then_some(([Vec3A::ZERO; 3], Vec3A::Z, 0, 0));
             let (bvh, order) = collapse(&bvh2, &boxes, &tri);
             let mut seen = leaves(&bvh, &order, &boxes, &triangle).concat();
             seen.sort_unstable();

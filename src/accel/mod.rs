@@ -206,7 +206,7 @@ impl Accel {
         let corners: Vec<(Vec3A, Vec3A)> = boxes.iter().map(|b| (b.0.min, b.0.max)).collect();
         let attributes = &self.attributes;
         let triangle = |i: usize| match &prims[i].0 {
-            Primitive::Triangle(t) => Some((t.p, t.outward(attributes), t.material)),
+            Primitive::Triangle(t) => Some((t.p, t.outward(attributes), t.material, prims[i].1)),
             _ => None,
         };
         let (bvh, order) = collapse::collapse(&bvh2, &corners, &triangle);
@@ -430,11 +430,11 @@ fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayC
         }
         _ => accel.prims[id].surface(&r, &h, &accel.attributes, accel.uvs),
     };
-    hit.object = accel.objects[id];
-    if leaf.is_some() {
-        hit.prim = id as u32;
+    if let Some(leaf) = leaf {
+        (hit.object, hit.prim) = (leaf.object(), id as u32);
         return Some(hit);
     }
+    hit.object = accel.objects[id];
     match &accel.prims[id] {
         Primitive::Triangle(_) => hit.prim = id as u32,
         // A sphere, or a cone's lateral surface (one nappe: NFF refuses radii of mixed
