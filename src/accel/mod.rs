@@ -13,7 +13,7 @@
 //! watertight triangle test, the analytic sphere and cone).
 
 use crate::geometry::{
-    Cross, Geometry, Hit, NO_PRIM, Primitive, Ray, SurfaceHit, TestRay, Triangle, TriangleHit, VertexAttributes, gamma,
+    Cross, Geometry, Hit, NO_PRIM, Primitive, Ray, SurfaceHit, TestRay, Triangle, VertexAttributes, gamma,
 };
 use crate::stats::RayCounts;
 use glam::Vec3A;
@@ -415,25 +415,25 @@ fn split_outliers(prims: Vec<Item>) -> (Vec<Item>, Vec<Item>) {
 #[inline(never)]
 fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayCounts) -> Option<SurfaceHit> {
     let r = TestRay::new(ray);
-    let (id, h, leaf) = nearest(accel, &r, tmax, from, counts)?;
-    let mut hit = match (leaf, &h) {
-        // A flat triangle the leaf test decided: its vertices from the leaf, which
-        // the walk has just read, not from the primitive, which would be a cache
-        // miss on a large mesh (the same values, so the same bits).
-        (Some(leaf), &Hit::At { t, local }) if accel.attributes.corners.is_empty() => {
+    let (id, h, decided) = nearest(accel, &r, tmax, from, counts)?;
+    if let Some(d) = decided {
+        // A triangle the leaf test decided. A flat one's surface point is built from
+        // the leaf, which the walk has just read, not from the primitive, which would
+        // be a cache miss on a large mesh (the same values, so the same bits).
+        let mut hit = if accel.attributes.corners.is_empty() {
             let triangle = Triangle {
-                p: leaf.vertices(),
+                p: d.vertices(),
                 attrs: None,
-                material: leaf.material(),
+                material: d.material(),
             };
-            triangle.surface(&TriangleHit { t, b: local }, &accel.attributes)
-        }
-        _ => accel.prims[id].surface(&r, &h, &accel.attributes, accel.uvs),
-    };
-    if let Some(leaf) = leaf {
-        (hit.object, hit.prim) = (leaf.object(), id as u32);
+            triangle.surface(&d.hit, &accel.attributes)
+        } else {
+            accel.prims[id].surface(&r, &h, &accel.attributes, accel.uvs)
+        };
+        (hit.object, hit.prim) = (d.object(), id as u32);
         return Some(hit);
     }
+    let mut hit = accel.prims[id].surface(&r, &h, &accel.attributes, accel.uvs);
     hit.object = accel.objects[id];
     match &accel.prims[id] {
         Primitive::Triangle(_) => hit.prim = id as u32,

@@ -17,8 +17,8 @@
 //! compiles tests/bench/embree.c with `cc` and runs it on the files it writes; with
 //! no Embree it prints snell's figures alone. Each figure is the best of
 //! `KERNEL_ROUNDS` (default 3) rounds, which run snell's figures and Embree's in
-//! turn, of the median of `REPEATS` passes over the rays. `cargo bench --bench kernel -- N` runs only the
-//! meshes of at most N triangles. With `KERNEL_COUNTS` set it also prints, on
+//! turn, of the median of `REPEATS` passes over the rays.
+//! `cargo bench --bench kernel -- N` runs only the meshes of at most N triangles. With `KERNEL_COUNTS` set it also prints, on
 //! stderr, each tree's shape, the node visits and tests per ray, and both kernels'
 //! speed on rays that miss the mesh (the fixed cost of a ray). With
 //! `KERNEL_SNELL_ONLY` set it runs snell alone, for quick comparisons of two builds.
@@ -33,6 +33,7 @@ use std::process::Command;
 use std::time::Instant;
 
 const REPEATS: usize = 5;
+const SIDE: usize = 512;
 
 /// Rounds of each comparison (`KERNEL_ROUNDS`, default 3); each figure is the best
 /// round's.
@@ -43,7 +44,6 @@ fn rounds() -> usize {
         .unwrap_or(3)
         .max(1)
 }
-const SIDE: usize = 512;
 
 /// A sphere of radius 1 with a ripple, tessellated as an n × 2n latitude–longitude
 /// grid: 4n² triangles, less the degenerate ones at the poles.
@@ -371,13 +371,10 @@ fn main() {
             let (mut sc, mut ss, mut sa, mut ec, mut ea) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
             let (mut sh, mut so, mut eh, mut eo) = (0, 0, 0, 0);
             for _ in 0..rounds() {
-                let c;
-                let a;
-                (c, sh) = snell_closest(&accel, closest, false);
-                sc = sc.max(c);
+                let (c, h) = snell_closest(&accel, closest, false);
+                let (a, o) = snell_any(&accel, any);
+                (sc, sa, sh, so) = (sc.max(c), sa.max(a), h, o);
                 ss = ss.max(snell_closest(&accel, closest, true).0);
-                (a, so) = snell_any(&accel, any);
-                sa = sa.max(a);
                 if let Some(exe) = &harness {
                     let (c, h, a, o) = embree(exe, dir.path(), &tris, closest, any);
                     (ec, ea, eh, eo) = (ec.max(c), ea.max(a), h, o);
