@@ -360,3 +360,133 @@ fn physical_dielectrics_conserve_energy_in_a_white_furnace() {
         );
     }
 }
+
+/// A piecewise-linear spectrum through `(λ, value)` knots, held flat past the ends.
+fn linear(knots: &[(f64, f64)], l: f64) -> f64 {
+    let i = knots.partition_point(|k| k.0 <= l).clamp(1, knots.len() - 1);
+    let ((l0, v0), (l1, v1)) = (knots[i - 1], knots[i]);
+    v0 + (v1 - v0) * ((l - l0) / (l1 - l0)).clamp(0.0, 1.0)
+}
+
+/// Many point lights of few and of many spectra over a diffuse and Phong floor, some
+/// behind a spectral K_T pane and one behind an opaque ball: the shading point sums
+/// its unshadowed lights of one spectrum as scalar weights (up to eight spectra) and
+/// the rest one by one. Each wavelength must match the Whitted sum worked out here
+/// in f64, light by light.
+#[test]
+fn many_lights_of_shared_and_distinct_spectra_sum_to_the_whitted_terms() {
+    let diffuse = [(360.0, 0.2), (550.0, 0.7), (830.0, 0.4)];
+    let specular = [(360.0, 0.5), (830.0, 0.1)];
+    let pane_kt = [(360.0, 0.9), (600.0, 0.3), (830.0, 0.6)];
+    let warm = [(360.0, 0.5), (500.0, 3.0), (830.0, 1.5)];
+    let knots = |k: &[(f64, f64)]| {
+        let v: Vec<String> = k.iter().map(|(l, v)| format!("[{l}, {v}]")).collect();
+        format!("{{ samples = [{}] }}", v.join(", "))
+    };
+    // (position, spectrum): three lights share `warm`, two share the constant 2, and
+    // nine have spectra of their own, so there are more spectra than groups.
+    type Knots = Vec<(f64, f64)>;
+    let mut lights: Vec<([f64; 3], Knots)> = vec![
+        ([0.3, 3.0, 0.1], warm.to_vec()),
+        ([5.0, 2.0, -1.0], warm.to_vec()),
+        ([-4.0, 3.0, 0.2], warm.to_vec()),
+        ([-0.2, 4.0, 0.5], vec![(360.0, 2.0), (830.0, 2.0)]),
+        ([2.0, 1.0, 4.0], vec![(360.0, 2.0), (830.0, 2.0)]),
+    ];
+    for k in 0..9 {
+        let a = k as f64 * 0.7;
+        let c = 0.5 + 0.15 * k as f64;
+        lights.push((
+            [3.0 * a.cos(), 2.0 + 0.3 * k as f64, 3.0 * a.sin()],
+            vec![(360.0, c), (830.0, c)],
+        ));
+    }
+    let mut text = String::from(
+        r#"
+        [camera]
+        position = [4, 0.5, 0.2]
+        look_at = [0, 0, 0]
+        [materials.floor]
+        diffuse = DIFFUSE
+        specular = SPECULAR
+        exponent = 7
+        [materials.pane]
+        transmission = PANE
+        [materials.ball]
+        diffuse = 0.5
+        [[shapes]]
+        type = "quad"
+        vertices = [[-20, 0, -20], [-20, 0, 20], [20, 0, 20], [20, 0, -20]]
+        material = "floor"
+        [[shapes]]
+        type = "quad"
+        vertices = [[-1, 1.5, -1], [1, 1.5, -1], [1, 1.5, 1], [-1, 1.5, 1]]
+        material = "pane"
+        [[shapes]]
+        type = "sphere"
+        center = [-1.95, 1.5, 0.2]
+        radius = 0.3
+        material = "ball"
+        "#,
+    )
+    .replace("DIFFUSE", &knots(&diffuse))
+    .replace("SPECULAR", &knots(&specular))
+    .replace("PANE", &knots(&pane_kt));
+    for (p, spectrum) in &lights {
+        text += &format!(
+            "[[lights]]\ntype = \"point\"\nposition = [{}, {}, {}]\nintensity = {}\n",
+            p[0],
+            p[1],
+            p[2],
+            knots(spectrum)
+        );
+    }
+    let s = scene(&text);
+    let lambdas: Vec<f32> = (0..32).map(|i| 365.0 + 14.6 * i as f32).collect();
+    let wl = Wavelengths::fixed(&lambdas);
+    let hit = glam::DVec3::new(0.1, 0.0, 0.2);
+    let origin = glam::DVec3::new(4.0, 0.5, 0.2);
+    let d = (hit - origin).normalize();
+    let ray = Ray::new(origin.as_vec3a(), d.as_vec3a());
+    let got = radiance(&s, ray, &wl);
+
+    let n = glam::DVec3::Y;
+    let (mut behind_pane, mut blocked) = (0, 0);
+    for (i, &l) in lambdas.iter().enumerate() {
+        let l = f64::from(l);
+        let mut expected = 0.0;
+        for (p, spectrum) in &lights {
+            let to = glam::DVec3::from_array(*p) - hit;
+            let wi = to.normalize();
+            // The segment to the light crosses the pane's plane inside the pane, or
+            // passes the ball.
+            let at_pane = hit + to * (1.5 / to.y);
+            let through_pane = to.y > 1.5 && at_pane.x.abs() < 1.0 && at_pane.z.abs() < 1.0;
+            let ball = glam::DVec3::new(-1.95, 1.5, 0.2);
+            let closest = hit + to * ((ball - hit).dot(to) / to.length_squared()).clamp(0.0, 1.0);
+            if closest.distance(ball) < 0.3 {
+                blocked += usize::from(i == 0);
+                continue;
+            }
+            let r = 2.0 * wi.dot(n) * n - wi;
+            let phong = (-d).dot(r).max(0.0).powf(7.0);
+            let mut term = (linear(&diffuse, l) * wi.dot(n) + linear(&specular, l) * phong) * linear(spectrum, l)
+                / to.length_squared();
+            if through_pane {
+                behind_pane += usize::from(i == 0);
+                term *= linear(&pane_kt, l);
+            }
+            expected += term;
+        }
+        let g = f64::from(got.0[i]);
+        assert!(
+            (g - expected).abs() <= 2e-6 * expected,
+            "λ={l}: {g} against {expected} (relative {:e})",
+            (g - expected).abs() / expected
+        );
+    }
+    assert!(
+        behind_pane >= 2 && blocked == 1,
+        "pane {behind_pane}, blocked {blocked}"
+    );
+}

@@ -81,6 +81,8 @@ pub struct Integrator<'a> {
     sampler: WavelengthSampler,
     materials: Vec<MaterialTables>,
     lights: Vec<LightTables>,
+    /// The first light of each light group ([`LightTables::group`]).
+    light_groups: Vec<usize>,
     background: Tabulated,
     /// The background's XYZ for each of the sampler's packets.
     background_xyz: Vec<[f64; 3]>,
@@ -119,6 +121,45 @@ struct MaterialTables {
 struct LightTables {
     intensity: Tabulated,
     specular: Option<Tabulated>,
+    /// The light's group: the lights with the same I_L and no specular colour of
+    /// their own, up to [`LIGHT_GROUPS`] of them. A shading point sums the scalar
+    /// weights of a group's unshadowed lights and multiplies the spectra once.
+    group: Option<u8>,
+}
+
+/// How many groups of lights of one spectrum a shading point keeps apart; the
+/// lights of any further spectra are summed one by one.
+const LIGHT_GROUPS: usize = 8;
+
+/// A shading point's reflectances, K_D and K_S times their texels, once for all its
+/// lights; None where the material has none (or its texel is black).
+struct Reflectances<const N: usize> {
+    diffuse: Option<SampledSpectrum<N>>,
+    specular: Option<SampledSpectrum<N>>,
+}
+
+/// What a shadow ray found between a point and a light.
+enum Transmittance<const N: usize> {
+    /// An opaque surface, or a product of K_T below the cutoff.
+    Blocked,
+    /// Nothing at all: S_L = 1 at every wavelength.
+    Clear,
+    /// Transparent surfaces or absorbing media: S_L per wavelength.
+    Partial(SampledSpectrum<N>),
+}
+
+/// One light's direct term at a shading point.
+enum Direct<const N: usize> {
+    Dark,
+    /// Unshadowed, from a light of group `group`: the term is
+    /// `I_L (K_D diffuse + K_S specular)`, summed over the group before the spectra
+    /// are multiplied.
+    Weights {
+        group: usize,
+        diffuse: f32,
+        specular: f32,
+    },
+    Light(SampledSpectrum<N>),
 }
 
 /// A textured surface's texel spectra at one hit, for K_A, K_D, K_S and K_T.
@@ -288,12 +329,28 @@ impl<'a> Integrator<'a> {
         let basis = crate::spectrum::rgb_basis()
             .clone()
             .map(|b| Tabulated::new(&b, &sampler));
+        // Each group's first light, in the order of the scene's lights.
+        let mut light_groups: Vec<usize> = Vec::new();
         let lights = scene
             .lights
             .iter()
-            .map(|l| LightTables {
-                intensity: tab(&l.intensity),
-                specular: l.specular.as_ref().map(tab),
+            .enumerate()
+            .map(|(i, l)| {
+                let same = |g: &usize| scene.lights[*g].intensity == l.intensity;
+                let group = match light_groups.iter().position(same) {
+                    _ if l.specular.is_some() => None,
+                    Some(g) => Some(g as u8),
+                    None if light_groups.len() < LIGHT_GROUPS => {
+                        light_groups.push(i);
+                        Some((light_groups.len() - 1) as u8)
+                    }
+                    None => None,
+                };
+                LightTables {
+                    intensity: tab(&l.intensity),
+                    specular: l.specular.as_ref().map(tab),
+                    group,
+                }
             })
             .collect();
         let background = tab(&scene.background);
@@ -312,6 +369,7 @@ impl<'a> Integrator<'a> {
             sampler,
             materials,
             lights,
+            light_groups,
             background,
             background_xyz,
             stop: &|| false,
@@ -594,31 +652,66 @@ impl<'a> Integrator<'a> {
             l += at.tinted(Slot::Ambient, mt.ambient.get(wl));
         }
 
-        // Direct light from each source; an area light is the mean of its samples
-        for (light_index, (light, intensity)) in self.scene.lights.iter().zip(&self.lights).enumerate() {
-            if light.is_area() {
-                let n = self.light_samples;
-                // At the camera's hit, strata over the whole pixel (see PixelSample).
-                let joint = cx.pixel.filter(|p| depth == 1 && p.count > 1);
-                let (total, (nx, ny)) = match joint {
-                    Some(p) => (n * p.count, crate::sampler::strata(n * p.count)),
-                    None => (n, self.light_strata),
-                };
-                let mut sum = SampledSpectrum::ZERO;
-                for k in 0..n {
-                    let cell = match joint {
-                        Some(p) => crate::sampler::permute(p.index * n + k, total, p.key ^ light_index as u64),
-                        None => k,
-                    };
-                    let u1 = ((cell % nx) as f32 + cx.rng.uniform()) / nx as f32;
-                    let u2 = ((cell / nx) as f32 + cx.rng.uniform()) / ny as f32;
-                    if let Some(inc) = light.sample_incident(hit.p, u1.min(ONE_BELOW), u2.min(ONE_BELOW)) {
-                        sum += self.direct(&at, m, mt, intensity, &inc, beta, cx);
-                    }
+        // Direct light from each source; an area light is the mean of its samples.
+        // The reflectances are looked up once for all the lights, and the unshadowed
+        // lights of one spectrum are summed as scalar weights (see `Direct`).
+        if !self.lights.is_empty() {
+            let reflectance =
+                |slot: Slot, has: bool, t: &Tabulated| has.then(|| at.tinted(slot, t.get(wl))).filter(|r| !r.is_zero());
+            let refl = Reflectances {
+                diffuse: reflectance(Slot::Diffuse, !m.diffuse.is_zero(), &mt.diffuse),
+                specular: reflectance(Slot::Specular, !m.specular.is_zero(), &mt.specular),
+            };
+            let mut weights = [(0.0f32, 0.0f32); LIGHT_GROUPS];
+            let mut add = |direct: Direct<N>, l: &mut SampledSpectrum<N>, scale: f32| match direct {
+                Direct::Dark => {}
+                Direct::Weights {
+                    group,
+                    diffuse,
+                    specular,
+                } => {
+                    weights[group].0 += diffuse * scale;
+                    weights[group].1 += specular * scale;
                 }
-                l += sum * (1.0 / n as f32);
-            } else if let Some(inc) = light.incident(hit.p) {
-                l += self.direct(&at, m, mt, intensity, &inc, beta, cx);
+                Direct::Light(c) => *l += c * scale,
+            };
+            for (light_index, (light, tables)) in self.scene.lights.iter().zip(&self.lights).enumerate() {
+                if light.is_area() {
+                    let n = self.light_samples;
+                    // At the camera's hit, strata over the whole pixel (see PixelSample).
+                    let joint = cx.pixel.filter(|p| depth == 1 && p.count > 1);
+                    let (total, (nx, ny)) = match joint {
+                        Some(p) => (n * p.count, crate::sampler::strata(n * p.count)),
+                        None => (n, self.light_strata),
+                    };
+                    let inv_n = 1.0 / n as f32;
+                    for k in 0..n {
+                        let cell = match joint {
+                            Some(p) => crate::sampler::permute(p.index * n + k, total, p.key ^ light_index as u64),
+                            None => k,
+                        };
+                        let u1 = ((cell % nx) as f32 + cx.rng.uniform()) / nx as f32;
+                        let u2 = ((cell / nx) as f32 + cx.rng.uniform()) / ny as f32;
+                        if let Some(inc) = light.sample_incident(hit.p, u1.min(ONE_BELOW), u2.min(ONE_BELOW)) {
+                            add(self.direct(&at, m, &refl, tables, &inc, beta, cx), &mut l, inv_n);
+                        }
+                    }
+                } else if let Some(inc) = light.incident(hit.p) {
+                    add(self.direct(&at, m, &refl, tables, &inc, beta, cx), &mut l, 1.0);
+                }
+            }
+            for (group, &(wd, ws)) in weights.iter().enumerate() {
+                if wd == 0.0 && ws == 0.0 {
+                    continue;
+                }
+                let mut f = SampledSpectrum::ZERO;
+                if let Some(d) = &refl.diffuse {
+                    f += *d * wd;
+                }
+                if let Some(sp) = &refl.specular {
+                    f += *sp * ws;
+                }
+                l += f * self.lights[self.light_groups[group]].intensity.get(wl);
             }
         }
         let mut terms = R::local(l);
@@ -653,32 +746,31 @@ impl<'a> Integrator<'a> {
     }
 
     /// `(K_D <N,L> + K_S <V,R>^n) I_L S_L` for one light (classic), or its
-    /// energy-conserving form `(K_D/π + K_S (n+2)/2π <V,R>^n) <N,L> I_L S_L` (physical).
+    /// energy-conserving form `(K_D/π + K_S (n+2)/2π <V,R>^n) <N,L> I_L S_L` (physical),
+    /// times the light's falloff.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn direct<const N: usize>(
         &self,
         at: &Local<N>,
         m: &Material,
-        mt: &MaterialTables,
+        refl: &Reflectances<N>,
         light: &LightTables,
         inc: &Incident,
         beta: &SampledSpectrum<N>,
         cx: &mut Cx,
-    ) -> SampledSpectrum<N> {
+    ) -> Direct<N> {
         let wl = cx.wl;
         let cos = at.ns.dot(inc.wi);
         // No shadow ray when the surface faces away from the light.
         if cos <= 0.0 || at.ng.dot(inc.wi) <= 0.0 || inc.scale <= 0.0 {
-            return SampledSpectrum::ZERO;
+            return Direct::Dark;
         }
-        let has_d = !m.diffuse.is_zero();
-        let has_s = !m.specular.is_zero();
-        if !has_d && !has_s {
-            return SampledSpectrum::ZERO;
+        if refl.diffuse.is_none() && refl.specular.is_none() {
+            return Direct::Dark;
         }
         // Phong: R is the light direction mirrored about N, V points to the viewer.
-        let phong = if has_s {
+        let phong = if refl.specular.is_some() {
             (-at.d).dot(reflect(-inc.wi, at.ns)).max(0.0).powf(m.exponent)
         } else {
             0.0
@@ -687,30 +779,41 @@ impl<'a> Integrator<'a> {
             ShadingMode::Classic => (cos, phong),
             ShadingMode::Physical => (cos / PI, (m.exponent + 2.0) / (2.0 * PI) * phong * cos),
         };
+        // The weights of the two reflectances there are.
+        let kd = if refl.diffuse.is_some() { kd } else { 0.0 };
+        let ks = if refl.specular.is_some() && ks > 0.0 { ks } else { 0.0 };
+        if kd == 0.0 && ks == 0.0 {
+            return Direct::Dark;
+        }
+        let s_l = match self.shadow(at, inc, beta, cx) {
+            Transmittance::Blocked => return Direct::Dark,
+            Transmittance::Clear => None,
+            Transmittance::Partial(s) => Some(s),
+        };
+        if let (None, Some(group), None) = (&s_l, light.group, &light.specular) {
+            return Direct::Weights {
+                group: usize::from(group),
+                diffuse: kd * inc.scale,
+                specular: ks * inc.scale,
+            };
+        }
         let mut f = SampledSpectrum::ZERO;
-        if has_d {
-            f += at.tinted(Slot::Diffuse, mt.diffuse.get(wl)) * kd;
+        if let Some(d) = refl.diffuse.as_ref().filter(|_| kd > 0.0) {
+            f += *d * kd;
         }
+        let specular = refl.specular.as_ref().filter(|_| ks > 0.0).map(|sp| *sp * ks);
         // A light with its own specular colour lights the highlight with it.
-        let mut f_s = SampledSpectrum::ZERO;
-        if has_s && ks > 0.0 {
-            let s = at.tinted(Slot::Specular, mt.specular.get(wl)) * ks;
-            match &light.specular {
-                None => f += s,
-                Some(i_s) => f_s = s * i_s.get(wl),
-            }
+        let mut c = f * light.intensity.get(wl);
+        if let Some(sp) = specular {
+            c += match &light.specular {
+                None => sp * light.intensity.get(wl),
+                Some(i_s) => sp * i_s.get(wl),
+            };
         }
-        if f.is_zero() && f_s.is_zero() {
-            return SampledSpectrum::ZERO;
+        if let Some(s) = s_l {
+            c *= s;
         }
-        let s_l = self.shadow(at, inc, beta, cx);
-        if s_l.is_zero() {
-            return SampledSpectrum::ZERO;
-        }
-        match light.specular {
-            None => f * light.intensity.get(wl) * s_l * inc.scale,
-            Some(_) => (f * light.intensity.get(wl) + f_s) * s_l * inc.scale,
-        }
+        Direct::Light(c * inc.scale)
     }
 
     /// S_L: the product of K_T over every surface between the point and the light,
@@ -721,7 +824,7 @@ impl<'a> Integrator<'a> {
         inc: &Incident,
         beta: &SampledSpectrum<N>,
         cx: &mut Cx,
-    ) -> SampledSpectrum<N> {
+    ) -> Transmittance<N> {
         let wl = cx.wl;
         cx.counts.shadow += 1;
         let origin = spawn_origin(at.hit.p, at.hit.p_error, at.ng, inc.wi);
@@ -731,6 +834,8 @@ impl<'a> Integrator<'a> {
             f32::INFINITY
         };
         let mut s = SampledSpectrum::splat(1.0);
+        // Whether any surface was crossed: until one is, S_L is exactly 1.
+        let mut crossed = false;
         let (materials, tables) = (&self.scene.materials, &self.materials);
         // Crossings of absorbing materials, to measure the path inside each.
         let mut absorbing: Vec<(u32, Cross)> = Vec::new();
@@ -745,6 +850,7 @@ impl<'a> Integrator<'a> {
                     return crate::accel::Crossing::Stop;
                 }
                 let t = &tables[mat as usize];
+                crossed = true;
                 s *= t.transmission.get(wl);
                 if !t.absorption.is_zero() {
                     absorbing.push((mat, c));
@@ -757,7 +863,10 @@ impl<'a> Integrator<'a> {
             },
         );
         if !reached {
-            return SampledSpectrum::ZERO;
+            return Transmittance::Blocked;
+        }
+        if !crossed {
+            return Transmittance::Clear;
         }
         if !absorbing.is_empty() {
             absorbing.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.t.total_cmp(&b.1.t)));
@@ -766,7 +875,11 @@ impl<'a> Integrator<'a> {
                 s *= (tables[group[0].0 as usize].absorption.get(wl) * -length).exp();
             }
         }
-        s
+        if s.is_zero() {
+            Transmittance::Blocked
+        } else {
+            Transmittance::Partial(s)
+        }
     }
 }
 
