@@ -249,18 +249,21 @@ pub struct NodeRay {
 impl NodeRay {
     #[inline]
     pub fn new(origin: Vec3A, d: Vec3A) -> NodeRay {
-        let inv = |x: f32| {
-            if x.abs() < 1e-20 {
-                if x < 0.0 { -1e20 } else { 1e20 }
-            } else {
-                1.0 / x
-            }
-        };
-        let side = |x: f32| usize::from(x < 0.0);
+        // Branch-free, lanes at once: the rays of a render point every way, and a
+        // branch per axis is mispredicted on a third of them. The same values as
+        // 1/x in f32 (one division rounds the same in any lane).
+        let negative = d.cmplt(Vec3A::ZERO);
+        let clamped = Vec3A::select(negative, Vec3A::splat(-1e20), Vec3A::splat(1e20));
+        let inv = Vec3A::select(d.abs().cmplt(Vec3A::splat(1e-20)), clamped, Vec3A::ONE / d);
+        let side = negative.bitmask();
         NodeRay {
             origin: origin.to_array(),
-            inv_d: [inv(d.x), inv(d.y), inv(d.z)],
-            near_side: [side(d.x), side(d.y), side(d.z)],
+            inv_d: inv.to_array(),
+            near_side: [
+                (side & 1) as usize,
+                ((side >> 1) & 1) as usize,
+                ((side >> 2) & 1) as usize,
+            ],
         }
     }
 }

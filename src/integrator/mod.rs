@@ -656,12 +656,8 @@ impl<'a> Integrator<'a> {
         // The reflectances are looked up once for all the lights, and the unshadowed
         // lights of one spectrum are summed as scalar weights (see `Direct`).
         if !self.lights.is_empty() {
-            let reflectance =
-                |slot: Slot, has: bool, t: &Tabulated| has.then(|| at.tinted(slot, t.get(wl))).filter(|r| !r.is_zero());
-            let refl = Reflectances {
-                diffuse: reflectance(Slot::Diffuse, !m.diffuse.is_zero(), &mt.diffuse),
-                specular: reflectance(Slot::Specular, !m.specular.is_zero(), &mt.specular),
-            };
+            // Looked up when the first light reaches the point.
+            let mut refl: Option<Reflectances<N>> = None;
             let mut weights = [(0.0f32, 0.0f32); LIGHT_GROUPS];
             let mut add = |direct: Direct<N>, l: &mut SampledSpectrum<N>, scale: f32| match direct {
                 Direct::Dark => {}
@@ -693,17 +689,21 @@ impl<'a> Integrator<'a> {
                         let u1 = ((cell % nx) as f32 + cx.rng.uniform()) / nx as f32;
                         let u2 = ((cell / nx) as f32 + cx.rng.uniform()) / ny as f32;
                         if let Some(inc) = light.sample_incident(hit.p, u1.min(ONE_BELOW), u2.min(ONE_BELOW)) {
-                            add(self.direct(&at, m, &refl, tables, &inc, beta, cx), &mut l, inv_n);
+                            add(
+                                self.direct(&at, m, mt, &mut refl, tables, &inc, beta, cx),
+                                &mut l,
+                                inv_n,
+                            );
                         }
                     }
                 } else if let Some(inc) = light.incident(hit.p) {
-                    add(self.direct(&at, m, &refl, tables, &inc, beta, cx), &mut l, 1.0);
+                    add(self.direct(&at, m, mt, &mut refl, tables, &inc, beta, cx), &mut l, 1.0);
                 }
             }
             for (group, &(wd, ws)) in weights.iter().enumerate() {
-                if wd == 0.0 && ws == 0.0 {
+                let Some(refl) = refl.as_ref().filter(|_| wd != 0.0 || ws != 0.0) else {
                     continue;
-                }
+                };
                 let mut f = SampledSpectrum::ZERO;
                 if let Some(d) = &refl.diffuse {
                     f += *d * wd;
@@ -754,7 +754,8 @@ impl<'a> Integrator<'a> {
         &self,
         at: &Local<N>,
         m: &Material,
-        refl: &Reflectances<N>,
+        mt: &MaterialTables,
+        refl: &mut Option<Reflectances<N>>,
         light: &LightTables,
         inc: &Incident,
         beta: &SampledSpectrum<N>,
@@ -766,6 +767,14 @@ impl<'a> Integrator<'a> {
         if cos <= 0.0 || at.ng.dot(inc.wi) <= 0.0 || inc.scale <= 0.0 {
             return Direct::Dark;
         }
+        let refl = refl.get_or_insert_with(|| {
+            let reflectance =
+                |slot: Slot, has: bool, t: &Tabulated| has.then(|| at.tinted(slot, t.get(wl))).filter(|r| !r.is_zero());
+            Reflectances {
+                diffuse: reflectance(Slot::Diffuse, !m.diffuse.is_zero(), &mt.diffuse),
+                specular: reflectance(Slot::Specular, !m.specular.is_zero(), &mt.specular),
+            }
+        });
         if refl.diffuse.is_none() && refl.specular.is_none() {
             return Direct::Dark;
         }
@@ -801,15 +810,19 @@ impl<'a> Integrator<'a> {
         if let Some(d) = refl.diffuse.as_ref().filter(|_| kd > 0.0) {
             f += *d * kd;
         }
-        let specular = refl.specular.as_ref().filter(|_| ks > 0.0).map(|sp| *sp * ks);
-        // A light with its own specular colour lights the highlight with it.
-        let mut c = f * light.intensity.get(wl);
-        if let Some(sp) = specular {
-            c += match &light.specular {
-                None => sp * light.intensity.get(wl),
-                Some(i_s) => sp * i_s.get(wl),
-            };
-        }
+        let specular = refl.specular.as_ref().filter(|_| ks > 0.0);
+        let mut c = match (&light.specular, specular) {
+            (None, Some(sp)) => (f + *sp * ks) * light.intensity.get(wl),
+            (None, None) => f * light.intensity.get(wl),
+            // A light with its own specular colour lights the highlight with it.
+            (Some(i_s), sp) => {
+                let mut c = f * light.intensity.get(wl);
+                if let Some(sp) = sp {
+                    c += *sp * ks * i_s.get(wl);
+                }
+                c
+            }
+        };
         if let Some(s) = s_l {
             c *= s;
         }
