@@ -20,6 +20,9 @@ pub struct Tabulated {
     sampler: u32,
     lanes: usize,
     table: Box<[f32]>,
+    /// The product when both are constants: every lane of every packet, looked up
+    /// without a call.
+    constant: Option<f32>,
 }
 
 /// Every packet of `sampler`, its values from `f` in the sampler's lane width, one
@@ -58,18 +61,26 @@ impl Tabulated {
         } else {
             (sampler.id(), lay_out(sampler, |wl| a.sample(wl) * b.sample(wl)))
         };
+        let constant = match (a, b) {
+            (Spectrum::Constant(x), Spectrum::Constant(y)) => Some(x * y),
+            _ => None,
+        };
         Tabulated {
             a: a.clone(),
             b: b.clone(),
             sampler: id,
             lanes: sampler.lanes(),
             table,
+            constant,
         }
     }
 
     /// The values at `wl`, in `N` lanes.
     #[inline]
     pub fn get<const N: usize>(&self, wl: &Wavelengths) -> SampledSpectrum<N> {
+        if let Some(c) = self.constant {
+            return SampledSpectrum::splat(c);
+        }
         let tabulated = || row::<N>(&self.table, self.lanes, wl.index);
         match (wl.sampler == self.sampler && self.sampler != NO_SAMPLER)
             .then(tabulated)
