@@ -46,7 +46,19 @@ impl Integrator<'_> {
         if !real {
             return Side::Nested(child);
         }
-        // η = η_i / η_t per wavelength (air, n = 1, where there is no medium).
+        // η = η_i / η_t per wavelength (air, n = 1, where there is no medium); one
+        // division when both indices are constants, the same bits as one per lane.
+        let constant = |m: Option<u32>| match m {
+            None => Some(1.0),
+            Some(i) => self.materials[i as usize].ior.constant(),
+        };
+        if let (Some(a), Some(b)) = (constant(incident), constant(transmitted)) {
+            return Side::Interface(Interface {
+                eta: SampledSpectrum::splat(a / b),
+                dispersive: false,
+                media: child,
+            });
+        }
         let n = |m: Option<u32>| m.map(|i| self.materials[i as usize].ior.get(wl));
         let dispersive = [incident, transmitted]
             .iter()

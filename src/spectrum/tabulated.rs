@@ -142,4 +142,13 @@ impl TabulatedIor {
     pub fn is_dispersive(&self) -> bool {
         self.ior.is_dispersive()
     }
+
+    /// n, when it is the same at every wavelength.
+    #[inline]
+    pub fn constant(&self) -> Option<f32> {
+        match self.ior {
+            crate::ior::Ior::Constant(n) => Some(n),
+            _ => None,
+        }
+    }
 }
