@@ -22,8 +22,8 @@ use crate::sampler::SampleRng;
 use crate::scene::{Incident, Material, Scene};
 use crate::settings::RenderSettings;
 use crate::spectrum::{
-    Emitters, MAX_WAVELENGTHS, SampledSpectrum, Spectrum, Tabulated, TabulatedIor, WavelengthSampler,
-    WavelengthSampling, Wavelengths,
+    Emitters, MAX_WAVELENGTHS, SampledSpectrum, Tables, Tabulated, TabulatedIor, WavelengthSampler, WavelengthSampling,
+    Wavelengths,
 };
 pub use crate::stats::RayCounts;
 use dielectric::Side;
@@ -310,25 +310,23 @@ impl<'a> Integrator<'a> {
             _ => None,
         };
         let sampler = WavelengthSampler::new(settings.sampling, settings.wavelengths, emitters.as_ref());
-        let tab = |s: &Spectrum| Tabulated::new(s, &sampler);
+        let mut tables = Tables::new(&sampler);
         let materials = scene
             .materials
             .iter()
             .map(|m| MaterialTables {
-                emission: tab(&m.emission),
-                ambient: Tabulated::product(&m.ambient, &scene.ambient, &sampler),
-                diffuse: tab(&m.diffuse),
-                specular: tab(&m.specular),
-                transmission: tab(&m.transmission),
-                absorption: tab(&m.absorption),
+                emission: tables.of(&m.emission),
+                ambient: tables.product(&m.ambient, &scene.ambient),
+                diffuse: tables.of(&m.diffuse),
+                specular: tables.of(&m.specular),
+                transmission: tables.of(&m.transmission),
+                absorption: tables.of(&m.absorption),
                 ior: TabulatedIor::new(&m.ior, &sampler),
                 textures: m.textures.clone(),
                 textured: m.textures.iter().any(Option::is_some),
             })
             .collect();
-        let basis = crate::spectrum::rgb_basis()
-            .clone()
-            .map(|b| Tabulated::new(&b, &sampler));
+        let basis = crate::spectrum::rgb_basis().clone().map(|b| tables.of(&b));
         // Each group's first light, in the order of the scene's lights.
         let mut light_groups: Vec<usize> = Vec::new();
         let lights = scene
@@ -347,13 +345,13 @@ impl<'a> Integrator<'a> {
                     None => None,
                 };
                 LightTables {
-                    intensity: tab(&l.intensity),
-                    specular: l.specular.as_ref().map(tab),
+                    intensity: tables.of(&l.intensity),
+                    specular: l.specular.as_ref().map(|s| tables.of(s)),
                     group,
                 }
             })
             .collect();
-        let background = tab(&scene.background);
+        let background = tables.of(&scene.background);
         // What a camera ray that misses adds, per packet: the same sum `to_xyz`
         // makes of the same spectrum (every lane width gives the same bits), once.
         let background_xyz = sampler.tabulate(|wl| wl.to_xyz(&background.get::<MAX_WAVELENGTHS>(wl)));

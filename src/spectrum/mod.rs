@@ -24,7 +24,7 @@ pub use sampled::{
     cmf_at, lane_width,
 };
 pub use tables::{Illuminant, cie_cmf, cie_y_integral, illuminant};
-pub use tabulated::{Tabulated, TabulatedIor};
+pub use tabulated::{Tables, Tabulated, TabulatedIor};
 
 use std::sync::Arc;
 

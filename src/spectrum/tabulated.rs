@@ -9,6 +9,9 @@
 
 use super::sampled::NO_SAMPLER;
 use super::{SampledSpectrum, Spectrum, WavelengthSampler, Wavelengths};
+use std::collections::HashMap;
+use std::hash::{DefaultHasher, Hash, Hasher};
+use std::sync::Arc;
 
 /// A spectrum, or the product of two, tabulated over one sampler's packets.
 #[derive(Clone, Debug)]
@@ -19,7 +22,7 @@ pub struct Tabulated {
     /// `lanes` values per packet, at the sampler's lane width.
     sampler: u32,
     lanes: usize,
-    table: Box<[f32]>,
+    table: Arc<[f32]>,
     /// The product when both are constants: every lane of every packet, looked up
     /// without a call.
     constant: Option<f32>,
@@ -27,7 +30,7 @@ pub struct Tabulated {
 
 /// Every packet of `sampler`, its values from `f` in the sampler's lane width, one
 /// packet after another.
-fn lay_out(sampler: &WavelengthSampler, f: impl Fn(&Wavelengths) -> SampledSpectrum) -> Box<[f32]> {
+fn lay_out<T: FromIterator<f32>>(sampler: &WavelengthSampler, f: impl Fn(&Wavelengths) -> SampledSpectrum) -> T {
     let lanes = sampler.lanes();
     sampler
         .packets()
@@ -57,7 +60,7 @@ impl Tabulated {
     pub fn product(a: &Spectrum, b: &Spectrum, sampler: &WavelengthSampler) -> Tabulated {
         let constant = matches!((a, b), (Spectrum::Constant(_), Spectrum::Constant(_)));
         let (id, table) = if constant || a.is_zero() || b.is_zero() {
-            (NO_SAMPLER, Box::default())
+            (NO_SAMPLER, Arc::default())
         } else {
             (sampler.id(), lay_out(sampler, |wl| a.sample(wl) * b.sample(wl)))
         };
@@ -96,6 +99,55 @@ impl Tabulated {
     }
 }
 
+/// Tables over one sampler, each built once per distinct spectrum or product and
+/// shared after: a scene's materials often repeat their spectra (an NFF file repeats
+/// its `f` lines; rings has 842 materials and 8 distinct ones), and a table per
+/// material would multiply both the tabulating and the memory the shading reads.
+pub struct Tables<'s> {
+    sampler: &'s WavelengthSampler,
+    /// The tables built so far, by a hash of their two spectra's bits.
+    built: HashMap<u64, Vec<Tabulated>>,
+}
+
+/// A hash of a spectrum's bits.
+fn hash_spectrum(s: &Spectrum, h: &mut DefaultHasher) {
+    match s {
+        Spectrum::Constant(c) => (0u8, c.to_bits()).hash(h),
+        Spectrum::Dense(t) => {
+            1u8.hash(h);
+            t.values.iter().for_each(|v| v.to_bits().hash(h));
+        }
+    }
+}
+
+impl<'s> Tables<'s> {
+    pub fn new(sampler: &'s WavelengthSampler) -> Tables<'s> {
+        Tables {
+            sampler,
+            built: HashMap::new(),
+        }
+    }
+
+    /// [`Tabulated::product`], shared with any earlier one of the same spectra.
+    pub fn product(&mut self, a: &Spectrum, b: &Spectrum) -> Tabulated {
+        let mut h = DefaultHasher::new();
+        hash_spectrum(a, &mut h);
+        hash_spectrum(b, &mut h);
+        let same = self.built.entry(h.finish()).or_default();
+        if let Some(t) = same.iter().find(|t| t.a == *a && t.b == *b) {
+            return t.clone();
+        }
+        let t = Tabulated::product(a, b, self.sampler);
+        same.push(t.clone());
+        t
+    }
+
+    /// [`Tabulated::new`], shared with any earlier one of the same spectrum.
+    pub fn of(&mut self, s: &Spectrum) -> Tabulated {
+        self.product(s, &Spectrum::Constant(1.0))
+    }
+}
+
 /// An index of refraction tabulated the same way: n at every lane of every packet,
 /// computed once (a Sellmeier index costs a square root and three divisions in f64
 /// per wavelength), with the same values `Ior::eval` gives.
@@ -111,7 +163,7 @@ impl TabulatedIor {
     pub fn new(ior: &crate::ior::Ior, sampler: &WavelengthSampler) -> TabulatedIor {
         let (id, table) = if ior.is_dispersive() {
             let lanes = |wl: &Wavelengths| SampledSpectrum::from_fn(|i| ior.eval(wl.lambda[i]));
-            (sampler.id(), lay_out(sampler, lanes))
+            (sampler.id(), lay_out::<Box<[f32]>>(sampler, lanes))
         } else {
             (NO_SAMPLER, Box::default())
         };
@@ -149,6 +201,32 @@ impl TabulatedIor {
         match self.ior {
             crate::ior::Ior::Constant(n) => Some(n),
             _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spectrum::WavelengthSampling;
+
+    #[test]
+    fn equal_spectra_share_one_table_that_samples_alike() {
+        let sampler = WavelengthSampler::new(WavelengthSampling::Stratified, 32, None);
+        let mut tables = Tables::new(&sampler);
+        let ramp = |top: f64| Spectrum::from_samples(&[(400.0, 0.2), (700.0, top)]);
+        // Equal spectra in separate allocations, and one that differs.
+        let (a, a_again, b) = (ramp(0.9), ramp(0.9), ramp(0.8));
+        let (x, y, z) = (tables.of(&a), tables.of(&a_again), tables.of(&b));
+        assert!(Arc::ptr_eq(&x.table, &y.table));
+        assert!(!Arc::ptr_eq(&x.table, &z.table));
+        // A product is keyed by both factors.
+        let p = tables.product(&a, &b);
+        assert!(!Arc::ptr_eq(&p.table, &x.table) && !Arc::ptr_eq(&p.table, &z.table));
+        for wl in sampler.packets() {
+            assert_eq!(x.get::<32>(wl).0, a.sample(wl).0);
+            assert_eq!(z.get::<32>(wl).0, b.sample(wl).0);
+            assert_eq!(p.get::<32>(wl).0, (a.sample(wl) * b.sample(wl)).0);
         }
     }
 }
