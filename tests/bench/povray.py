@@ -170,6 +170,11 @@ def main():
             for k in ("parse", "trace", "total"):
                 row["snell_" + k] = med(sn, k)
                 row["pov_" + k] = med(pv, k)
+            # POV-Ray's trace over snell's within each round, whose two runs see the
+            # same load (this machine has slow spells of minutes), and the ratio of
+            # each renderer's fastest run.
+            row["ratio_rounds"] = statistics.median(p["trace"] / s["trace"] for s, p in zip(sn, pv))
+            row["ratio_best"] = min(p["trace"] for p in pv) / min(s["trace"] for s in sn)
             row["rays"] = sn[0]["rays"]
             row["mrays"] = row["rays"] / row["snell_trace"] / 1e6
             row["speedup"] = statistics.median(one) / row["snell_trace"]
@@ -180,7 +185,8 @@ def main():
                 f"{scene:7} snell parse {row['snell_parse']:.3f} trace {row['snell_trace']:.3f} "
                 f"total {row['snell_total']:.3f} | povray parse {row['pov_parse']:.3f} "
                 f"trace {row['pov_trace']:.3f} total {row['pov_total']:.3f} | "
-                f"trace ratio {row['pov_trace'] / row['snell_trace']:.2f}",
+                f"trace ratio {row['pov_trace'] / row['snell_trace']:.2f} "
+                f"(rounds {row['ratio_rounds']:.2f}, best {row['ratio_best']:.2f})",
                 file=sys.stderr,
             )
 
@@ -206,20 +212,26 @@ def main():
         "writing the image included.",
         "",
         "| scene | snell parse s | snell trace s | snell total s | POV parse s | POV trace s | POV total s "
-        "| parse ratio | trace ratio | total ratio | snell rays | snell Mrays/s |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| parse ratio | trace ratio | trace ratio, rounds | trace ratio, best | total ratio "
+        "| snell rays | snell Mrays/s |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(
             f"| {r['scene']} | {r['snell_parse']:.3f} | {r['snell_trace']:.3f} | {r['snell_total']:.3f} "
             f"| {r['pov_parse']:.3f} | {r['pov_trace']:.3f} | {r['pov_total']:.3f} "
             f"| {ratio(r['pov_parse'], r['snell_parse'])} | {ratio(r['pov_trace'], r['snell_trace'])} "
+            f"| {r['ratio_rounds']:.2f}× | {r['ratio_best']:.2f}× "
             f"| {ratio(r['pov_total'], r['snell_total'])} | {r['rays']} | {r['mrays']:.2f} |"
         )
     lines += [
         "",
         "Ratios are POV-Ray's time over snell's: above 1× snell is faster. The goal is a "
-        "trace ratio of 3× or more (snell's trace at most a third of POV-Ray's).",
+        "trace ratio of 3× or more (snell's trace at most a third of POV-Ray's). "
+        "The trace ratio is of the two medians; *rounds* is the median of the ratios "
+        "within each round (POV-Ray's run and snell's, one after the other, see the same "
+        "load); *best* is of each renderer's fastest run. This machine is shared and "
+        "has slow spells of minutes, which the last two see least of.",
         "",
         "## Two threads against one",
         "",
