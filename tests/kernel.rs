@@ -443,3 +443,57 @@ fn rays_leaving_a_cone_find_the_same_hits_without_testing_it() {
         );
     }
 }
+
+/// A point on an axis-aligned plane through 0 (tree's ground, z = 0) is exact: its
+/// error bound along the normal is 0. The ray spawned from it must still start off
+/// the surface, past the plane's own box (padded by the smallest normal float), so
+/// that shadow and reflected rays leave the ground's leaf untested rather than test
+/// its triangles for a hit at t = 0. On each axis and to both sides: the origin lies
+/// strictly on the ray's side, no primitive is tested, nothing is hit.
+#[test]
+fn rays_leaving_an_exact_plane_through_zero_test_nothing() {
+    use snell::geometry::spawn_origin;
+    let mut rng = SampleRng::new(21, 0, 0);
+    for axis in 0..3 {
+        // A 100 × 100 square in the plane x_axis = 0, as two triangles.
+        let corner = |u: f32, v: f32| {
+            let mut p = [0.0f32; 3];
+            p[(axis + 1) % 3] = u;
+            p[(axis + 2) % 3] = v;
+            Vec3A::from_array(p)
+        };
+        let quad = [
+            corner(-50.0, -50.0),
+            corner(50.0, -50.0),
+            corner(50.0, 50.0),
+            corner(-50.0, 50.0),
+        ];
+        let mut g = Geometry::default();
+        g.begin_object();
+        g.add_triangle([quad[0], quad[1], quad[2]], 0, None).unwrap();
+        g.add_triangle([quad[0], quad[2], quad[3]], 0, None).unwrap();
+        let accel = Accel::build(g);
+        let n = Vec3A::from_array(std::array::from_fn(|i| f32::from(i == axis)));
+        let mut tested = 0;
+        for _ in 0..2000 {
+            // A ray from 10 above the plane down to a point of it.
+            let target = corner((rng.uniform() - 0.5) * 90.0, (rng.uniform() - 0.5) * 90.0);
+            let ray = Ray::new(target + n * 10.0, -n);
+            let hit = accel.closest_hit(&ray, f32::INFINITY).expect("the plane is hit");
+            assert_eq!(hit.p[axis], 0.0, "axis {axis}: the hit lies exactly on the plane");
+            for side in [1.0f32, -1.0] {
+                let d = (direction(&mut rng).as_vec3a().reject_from(n) * 0.5 + n * side).normalize();
+                let ng = hit.ng * hit.ng.dot(d).signum();
+                let o = spawn_origin(hit.p, hit.p_error, ng, d);
+                assert!(o[axis] * side > 0.0, "axis {axis}: origin {o} is not off the plane");
+                let child = Ray::new(o, d);
+                let mut counts = Default::default();
+                let reached = accel.shadow_from(&child, 100.0, hit.leaving(d), &mut counts, |_, _| Crossing::Stop);
+                assert!(reached, "axis {axis}: a shadow ray leaving the plane was blocked");
+                tested += counts.prim_tests;
+                assert!(accel.closest_hit(&child, f32::INFINITY).is_none());
+            }
+        }
+        assert_eq!(tested, 0, "axis {axis}: rays leaving the plane tested its triangles");
+    }
+}

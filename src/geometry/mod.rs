@@ -350,9 +350,16 @@ pub fn triangle_normal(p: [Vec3A; 3]) -> Option<Vec3A> {
 /// normal by the projection of its error box onto the normal, to the side `w` goes,
 /// then rounded one ulp further away (pbrt-v4 §6.8.6). This is the smallest offset
 /// that is provably outside the error box, so it holds at any scene scale.
+///
+/// The push is at least twice the smallest normal f32 (2.4e-38). A point of an
+/// axis-aligned plane through 0 (a ground at z = 0) is exact, its error bound along
+/// the normal is 0, and without the floor the ray would start on the plane, inside
+/// the plane's own box (which every box's padding of `f32::MIN_POSITIVE` gives a
+/// thickness), and test its triangles for nothing. Far below any scene's scale, it
+/// hides nothing (tests/kernel.rs, `rays_leaving_an_exact_plane_through_zero_test_nothing`).
 #[inline]
 pub fn spawn_origin(p: Vec3A, p_error: Vec3A, ng: Vec3A, w: Vec3A) -> Vec3A {
-    let d = ng.abs().dot(p_error);
+    let d = ng.abs().dot(p_error).max(2.0 * f32::MIN_POSITIVE);
     let mut offset = ng * d;
     if w.dot(ng) < 0.0 {
         offset = -offset;
