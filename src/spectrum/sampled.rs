@@ -49,12 +49,17 @@ impl<const N: usize> SampledSpectrum<N> {
         // compares (f32::max in a fold is a serial chain); negative and NaN lanes
         // are ignored.
         let pick = |a: f32, b: f32| if b > a { b } else { a };
-        const W: usize = 8;
-        let mut m = [0.0f32; W];
-        for (i, v) in self.0.iter().enumerate() {
-            m[i % W] = pick(m[i % W], *v);
+        // Four lanes at a time in SSE: `maxps(v, m)` is `v > m ? v : m`, which keeps m
+        // where v is NaN, as `pick` does. (A loop over `m[i % 8]` compiled to a chain
+        // of scalar maxima through memory, 5% of a glass scene's profile.)
+        let mut m = glam::Vec4::ZERO;
+        let chunks = self.0.chunks_exact(4);
+        let rest = chunks.remainder();
+        for c in chunks {
+            m = glam::Vec4::from_slice(c).max(m);
         }
-        m.into_iter().fold(0.0, pick)
+        rest.iter()
+            .fold(m.to_array().into_iter().fold(0.0, pick), |a, v| pick(a, *v))
     }
 
     #[inline]
@@ -455,4 +460,43 @@ fn quadrature(n: usize) -> Wavelengths {
     let mut w = Wavelengths::new(&lambdas, |i, _| bins[i].map(|v| (v / y_total) as f32));
     w.lane_weight[..n].fill(width as f32);
     w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SampledSpectrum;
+
+    /// The largest lane that is positive and not NaN, or +0: the definition, lane by lane.
+    fn reference(v: &[f32]) -> f32 {
+        v.iter().copied().filter(|x| *x > 0.0).fold(0.0, f32::max)
+    }
+
+    fn check<const N: usize>(values: &[f32]) {
+        let s = SampledSpectrum::<N>(std::array::from_fn(|i| values[i % values.len()]));
+        assert_eq!(s.max().to_bits(), reference(&s.0).to_bits(), "{:?}", s.0);
+    }
+
+    #[test]
+    fn max_ignores_nan_and_negative_lanes_at_every_width() {
+        let cases: [&[f32]; 6] = [
+            &[0.5, f32::NAN, 2.0, -3.0, 1.0],
+            &[f32::NAN],
+            &[-0.0, -1.0],
+            &[-2.0, f32::NAN, -0.0, 0.25],
+            &[3.0, 1e-40, f32::INFINITY, 7.0, 2.0, 9.0],
+            &[1e-40, 0.0, -0.0],
+        ];
+        for c in cases {
+            check::<1>(c);
+            check::<4>(c);
+            check::<8>(c);
+            check::<16>(c);
+            check::<32>(c);
+            check::<7>(c);
+        }
+        // The largest lane anywhere in the packet, the last included.
+        let mut v = [0.1f32; 32];
+        v[31] = 5.0;
+        assert_eq!(SampledSpectrum(v).max(), 5.0);
+    }
 }
