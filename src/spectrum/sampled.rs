@@ -45,13 +45,12 @@ impl<const N: usize> SampledSpectrum<N> {
 
     #[inline]
     pub fn max(&self) -> f32 {
-        // Up to eight running maxima, in a form the compiler turns into vector
-        // compares (f32::max in a fold is a serial chain); negative and NaN lanes
-        // are ignored.
+        // The largest lane above 0; negative and NaN lanes are ignored. Four lanes at
+        // a time in SSE: `maxps(v, m)` is `v > m ? v : m`, which keeps m where v is
+        // NaN, as `pick` does. (Eight running maxima in a loop over `m[i % 8]`
+        // compiled to a chain of scalar maxima through memory, 5% of a glass scene's
+        // profile.)
         let pick = |a: f32, b: f32| if b > a { b } else { a };
-        // Four lanes at a time in SSE: `maxps(v, m)` is `v > m ? v : m`, which keeps m
-        // where v is NaN, as `pick` does. (A loop over `m[i % 8]` compiled to a chain
-        // of scalar maxima through memory, 5% of a glass scene's profile.)
         let mut m = glam::Vec4::ZERO;
         let chunks = self.0.chunks_exact(4);
         let rest = chunks.remainder();

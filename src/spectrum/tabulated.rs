@@ -58,15 +58,14 @@ impl Tabulated {
     /// `a.sample(wl) * b.sample(wl)` at every packet of `sampler`. Constants and
     /// zeros need no table.
     pub fn product(a: &Spectrum, b: &Spectrum, sampler: &WavelengthSampler) -> Tabulated {
-        let constant = matches!((a, b), (Spectrum::Constant(_), Spectrum::Constant(_)));
-        let (id, table) = if constant || a.is_zero() || b.is_zero() {
-            (NO_SAMPLER, Arc::default())
-        } else {
-            (sampler.id(), lay_out(sampler, |wl| a.sample(wl) * b.sample(wl)))
-        };
         let constant = match (a, b) {
             (Spectrum::Constant(x), Spectrum::Constant(y)) => Some(x * y),
             _ => None,
+        };
+        let (id, table) = if constant.is_some() || a.is_zero() || b.is_zero() {
+            (NO_SAMPLER, Arc::default())
+        } else {
+            (sampler.id(), lay_out(sampler, |wl| a.sample(wl) * b.sample(wl)))
         };
         Tabulated {
             a: a.clone(),
