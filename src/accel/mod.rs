@@ -133,6 +133,30 @@ fn split_median(mut prims: Vec<Item>) -> (Vec<Item>, Vec<Item>) {
     (prims, right)
 }
 
+/// The most primitives for which every node of obvhs's binary tree is a candidate
+/// for reinsertion ([`build_params`]).
+const FULL_REINSERTION: usize = 16_384;
+
+/// obvhs's build settings for a tree of `n` primitives: its medium build up to
+/// 100,000 primitives, its fast build above. The medium build's reinsertion pass
+/// takes the 5% of nodes whose move would save the most surface area; here every
+/// node up to [`FULL_REINSERTION`] primitives, and a share that keeps the pass's
+/// work about the same above (`FULL_REINSERTION / n`), down to obvhs's 5%. On the
+/// SPD scenes the full pass takes 17–24% fewer node visits per ray on balls, tree
+/// and teapot (2–5% on the others) and 0.91–1.0× the trace time, for 5–70 ms more
+/// setup (docs/benchmarks.md, "A fuller reinsertion pass").
+fn build_params(n: usize) -> BvhBuildParams {
+    if n > 100_000 {
+        return BvhBuildParams::fast_build();
+    }
+    let medium = BvhBuildParams::medium_build();
+    let share = (FULL_REINSERTION as f32 / n.max(1) as f32).min(1.0);
+    BvhBuildParams {
+        reinsertion_batch_ratio: share.max(medium.reinsertion_batch_ratio),
+        ..medium
+    }
+}
+
 /// What a shadow-ray visitor decides at each crossing.
 pub enum Crossing {
     /// Keep going toward the light.
@@ -187,11 +211,7 @@ impl Accel {
                 PaddedBox(Aabb::new(lo - pad, hi + pad))
             })
             .collect();
-        let params = if prims.len() > 100_000 {
-            BvhBuildParams::fast_build()
-        } else {
-            BvhBuildParams::medium_build()
-        };
+        let params = build_params(prims.len());
         // obvhs's own build without its debug validation, whose asserts are for
         // obvhs's development; the one check that matters here is the depth.
         let indices = (0..boxes.len() as u32).collect();
