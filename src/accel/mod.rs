@@ -142,9 +142,10 @@ const FULL_REINSERTION: usize = 16_384;
 /// takes the 5% of nodes whose move would save the most surface area; here every
 /// node up to [`FULL_REINSERTION`] primitives, and a share that keeps the pass's
 /// work about the same above (`FULL_REINSERTION / n`), down to obvhs's 5%. On the
-/// SPD scenes the full pass takes 17–24% fewer node visits per ray on balls, tree
-/// and teapot (2–5% on the others) and 0.91–1.0× the trace time, for 5–70 ms more
-/// setup (docs/benchmarks.md, "A fuller reinsertion pass").
+/// SPD scenes the fuller pass saves 10–17% of the node visits per ray on balls, tree
+/// and teapot (3–5% on the others) and traces in 0.92× the time on balls, 0.97–1.0×
+/// on the others, for 3–35 ms more setup, which a render of a few rays per
+/// primitive does not win back (docs/benchmarks.md, "A fuller reinsertion pass").
 fn build_params(n: usize) -> BvhBuildParams {
     if n > 100_000 {
         return BvhBuildParams::fast_build();
