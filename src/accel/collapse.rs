@@ -7,16 +7,20 @@
 //! Embree's BVH8 has 520 of 3.9. A leaf of one triangle costs a ray the same 4-wide
 //! test as a leaf of four, and a node visit besides.
 //!
-//! So snell collapses the binary tree itself, top down, the way Embree's wide
-//! builders open their children: each wide node starts from a binary node's two
-//! children and, while it has fewer than eight, replaces the child of largest surface
-//! area by that child's own two children. A subtree of four triangles or fewer (one
-//! 4-wide test) is never opened: it becomes a leaf. A subtree of five to eight
-//! triangles becomes a leaf of two 4-wide tests, and one of up to three spheres or
-//! cones a leaf of as many tests, unless the surface-area heuristic says its two
-//! children in a node of their own cost less; in lanes a node has to spare, such
-//! subtrees always open, as a lane costs nothing. Each child's box is the exact
-//! union of its primitives' boxes.
+//! So snell collapses the binary tree itself, choosing by the surface-area heuristic
+//! which binary nodes become wide nodes, which become leaves, and which are opened
+//! into the lanes of the wide node above them. The choice is the optimal one for the
+//! binary tree obvhs built, found bottom up as in Ylitie, Karras and Laine, "Efficient
+//! Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs" (HPG 2017), §4.1:
+//! for every binary node and every i from 1 to 8, the least cost of its subtree laid
+//! out as at most i children of one wide node. A leaf holds up to four triangles (one
+//! 4-wide test), five to eight (two), or up to three spheres or cones (a test each);
+//! a leaf costs its tests, a wide node [`NODE_COST`], each weighted by its box's
+//! surface area. Each child's box is the exact union of its primitives' boxes.
+//!
+//! (It replaced a greedy collapse, top down as Embree's wide builders open their
+//! children: the child of largest area opened until a node held eight. The optimal
+//! one visits 2–11% fewer nodes on the SPD scenes; docs/benchmarks.md.)
 
 use super::wide::{LeafTriangle, WIDTH, WideBvh};
 use glam::Vec3A;
@@ -30,10 +34,10 @@ const MAX_TRIANGLES: usize = 4;
 const MAX_OTHERS: usize = 3;
 
 /// The cost of a node visit, in leaf tests (a 4-wide test of triangles, or the test
-/// of one sphere or cone), for the surface-area heuristic that decides whether a
-/// small subtree becomes one leaf. On the SPD scenes, 1 and 2 cost the same within
-/// noise, 1 a little less.
-const NODE_COST: f32 = 1.0;
+/// of one sphere or cone), for the surface-area heuristic of the collapse. At 1 the
+/// trees had more nodes and fewer tests, and teapot traced 1.07× slower than with the
+/// greedy collapse before; at 2 no SPD scene is slower (docs/benchmarks.md).
+const NODE_COST: f32 = 2.0;
 
 /// A box as its two corners.
 type Bounds = (Vec3A, Vec3A);
@@ -109,50 +113,23 @@ pub fn collapse(bvh: &Bvh2, boxes: &[Bounds], triangle: &dyn Fn(usize) -> Option
             }
         }
     }
-    let leaf_sized = |i: usize| fits(count[i], triangles[i]);
-    // A binary node of leaf size whose leaf would cost more than its two children in
-    // a node of their own, by the surface-area heuristic: never four triangles or
-    // fewer (one 4-wide test), but two blocks of triangles, or spheres and cones,
-    // whose tests cost each.
-    let splits = |i: usize| {
-        if nodes[i].prim_count != 0 {
-            return false;
-        }
-        let l = nodes[i].first_index as usize;
-        let cost = |j: usize| tests(count[j], triangles[j]) * area(bounds[j]);
-        cost(i) > NODE_COST * area(bounds[i]) + cost(l) + cost(l + 1)
-    };
-    let opens = |i: usize| nodes[i].prim_count == 0 && (!leaf_sized(i) || splits(i));
-    // In lanes to spare, every leaf of more than one test opens: its children's tests
-    // are then separate, and a lane of the node test costs nothing.
-    let spares = |i: usize| nodes[i].prim_count == 0 && tests(count[i], triangles[i]) > 1.0;
+    let plan = Plan::new(bvh, &preorder, &count, &triangles, &bounds);
 
-    // Wide nodes to fill: the binary node each starts from, and its index.
+    // Wide nodes to fill: the binary node each starts from, and its index. The root
+    // is one even when the whole tree fits in a leaf.
     let root = out.add_node();
     let mut work = vec![(0usize, root)];
     let mut ids = Vec::new();
+    let mut children = Vec::with_capacity(WIDTH);
     while let Some((start, wide)) = work.pop() {
-        let mut children: Vec<usize> = if opens(start) {
-            let l = nodes[start].first_index as usize;
-            vec![l, l + 1]
+        children.clear();
+        if plan.fills(start) {
+            plan.lanes(bvh, start, &mut children);
         } else {
-            vec![start]
-        };
-        // First the subtrees that must open; then, in the lanes left, the small
-        // subtrees of other primitives.
-        for may_open in [&opens as &dyn Fn(usize) -> bool, &|i| opens(i) || spares(i)] {
-            while children.len() < WIDTH {
-                let widest = (0..children.len())
-                    .filter(|&j| may_open(children[j]))
-                    .max_by(|&a, &b| area(bounds[children[a]]).total_cmp(&area(bounds[children[b]])));
-                let Some(j) = widest else { break };
-                let l = nodes[children[j]].first_index as usize;
-                children[j] = l;
-                children.push(l + 1);
-            }
+            children.push(start);
         }
         for (lane, &c) in children.iter().enumerate() {
-            let (reference, b) = if opens(c) {
+            let (reference, b) = if plan.opens(c) {
                 let node = out.add_node();
                 work.push((c, node));
                 (node, bounds[c])
@@ -182,6 +159,121 @@ pub fn collapse(bvh: &Bvh2, boxes: &[Bounds], triangle: &dyn Fn(usize) -> Option
         }
     }
     (out, order)
+}
+
+/// The optimal collapse of a binary tree: for each binary node, whether it becomes a
+/// wide node or a leaf when it is one child of a wide node, and how its subtree
+/// fills i lanes.
+struct Plan {
+    /// Whether the binary node, as one child, is a wide node (else a leaf).
+    node: Vec<bool>,
+    /// By binary node and i = 2..8 (index i − 2): k, for k of the i lanes to its left
+    /// child's subtree and i − k to its right child's, when the two are opened there.
+    split: Vec<[u8; WIDTH - 1]>,
+    /// Bit i − 2: i lanes are no better used than i − 1 (the subtree takes fewer).
+    fewer: Vec<u8>,
+    /// Whether the root's wide node holds its two children's subtrees opened, rather
+    /// than one leaf of everything (the root is a node either way).
+    root_opens: bool,
+}
+
+impl Plan {
+    /// The plan for `bvh`; `preorder` lists its reachable nodes parents first, and
+    /// `count`, `triangles` and `bounds` are by binary node.
+    fn new(bvh: &Bvh2, preorder: &[usize], count: &[usize], triangles: &[usize], bounds: &[Bounds]) -> Plan {
+        let nodes = &bvh.nodes;
+        let n = nodes.len();
+        let mut plan = Plan {
+            node: vec![false; n],
+            split: vec![[0; WIDTH - 1]; n],
+            fewer: vec![0; n],
+            root_opens: false,
+        };
+        // cost[i][j − 1]: the least cost of node i's subtree in at most j lanes.
+        let mut cost = vec![[f32::INFINITY; WIDTH]; n];
+        for &i in preorder.iter().rev() {
+            let a = area(bounds[i]);
+            // (A binary leaf of more primitives than a leaf holds, which obvhs's PLOC
+            // makes none of, becomes a node of leaves: costed as a leaf.)
+            let leaf = if nodes[i].prim_count != 0 || fits(count[i], triangles[i]) {
+                tests(count[i], triangles[i]) * a
+            } else {
+                f32::INFINITY
+            };
+            if nodes[i].prim_count != 0 {
+                cost[i] = [leaf; WIDTH];
+                continue;
+            }
+            let (l, r) = (nodes[i].first_index as usize, nodes[i].first_index as usize + 1);
+            // Both children opened into j lanes, split as well as they can be.
+            let mut opened = [f32::INFINITY; WIDTH + 1];
+            for j in 2..=WIDTH {
+                for k in 1..j {
+                    let c = cost[l][k - 1] + cost[r][j - k - 1];
+                    if c < opened[j] {
+                        opened[j] = c;
+                        plan.split[i][j - 2] = k as u8;
+                    }
+                }
+            }
+            let inner = NODE_COST * a + opened[WIDTH];
+            plan.node[i] = inner < leaf;
+            if i == 0 {
+                plan.root_opens = opened[WIDTH] < leaf;
+            }
+            cost[i][0] = inner.min(leaf);
+            for j in 2..=WIDTH {
+                if cost[i][j - 2] <= opened[j] {
+                    cost[i][j - 1] = cost[i][j - 2];
+                    plan.fewer[i] |= 1 << (j - 2);
+                } else {
+                    cost[i][j - 1] = opened[j];
+                }
+            }
+        }
+        plan
+    }
+
+    /// Whether binary node `i`, as a child, is a wide node of its own.
+    fn opens(&self, i: usize) -> bool {
+        self.node[i]
+    }
+
+    /// Whether the wide node made of binary node `start` holds its children opened
+    /// (else `start` is its one child).
+    fn fills(&self, start: usize) -> bool {
+        if start == 0 { self.root_opens } else { self.node[start] }
+    }
+
+    /// The children of the wide node made of binary node `i` (an inner node): its
+    /// two children's subtrees opened into the eight lanes.
+    fn lanes(&self, bvh: &Bvh2, i: usize, out: &mut Vec<usize>) {
+        self.opened(bvh, i, WIDTH, out);
+    }
+
+    /// Inner node `i`'s two children's subtrees in at most `j` ≥ 2 lanes.
+    fn opened(&self, bvh: &Bvh2, i: usize, j: usize, out: &mut Vec<usize>) {
+        let l = bvh.nodes[i].first_index as usize;
+        let k = self.split[i][j - 2] as usize;
+        self.within(bvh, l, k, out);
+        self.within(bvh, l + 1, j - k, out);
+    }
+
+    /// Node `i`'s subtree in at most `j` lanes: itself in one, or opened.
+    fn within(&self, bvh: &Bvh2, i: usize, mut j: usize, out: &mut Vec<usize>) {
+        if bvh.nodes[i].prim_count != 0 {
+            out.push(i);
+            return;
+        }
+        while j >= 2 && self.fewer[i] & (1 << (j - 2)) != 0 {
+            j -= 1;
+        }
+        if j == 1 {
+            out.push(i);
+        } else {
+            self.opened(bvh, i, j, out);
+        }
+    }
 }
 
 /// The reference to a leaf of the primitives `ids`, appended to `order`, and their
@@ -318,6 +410,124 @@ mod tests {
         let l = leaves(&bvh, &order, &boxes, &triangle);
         let mean = boxes.len() as f64 / l.len() as f64;
         assert!(mean >= 2.5, "{mean} triangles per leaf");
+    }
+
+    /// The surface-area cost of a wide tree as the collapse counts it: each node's
+    /// box area times [`NODE_COST`], each leaf's times its tests.
+    fn wide_cost(bvh: &WideBvh, order: &[u32], triangle: &[bool]) -> f64 {
+        let mut node_boxes = vec![EMPTY; 1];
+        let mut leaves = 0.0;
+        bvh.children(|node, b, child| {
+            if node_boxes.len() <= node as usize {
+                node_boxes.resize(node as usize + 1, EMPTY);
+            }
+            node_boxes[node as usize] = union(node_boxes[node as usize], b);
+            if let Child::Triangles { first, count } | Child::Others { first, count } = child {
+                let ids = &order[first as usize..(first + count) as usize];
+                let t = ids.iter().filter(|&&i| triangle[i as usize]).count();
+                leaves += f64::from(tests(count as usize, t) * area(b));
+            }
+        });
+        leaves + node_boxes.iter().map(|&b| f64::from(NODE_COST * area(b))).sum::<f64>()
+    }
+
+    /// The least cost of any layout of `bvh2` into wide nodes, by trying them all:
+    /// every set of at most eight nodes that covers a subtree's leaves once (a cut)
+    /// as a wide node's children, each child a leaf or a wide node of its own.
+    fn cheapest(bvh2: &Bvh2, boxes: &[Bounds], triangle: &[bool]) -> f64 {
+        let nodes = &bvh2.nodes;
+        let prims = |i: usize| -> Vec<u32> {
+            let mut out = Vec::new();
+            let mut stack = vec![i];
+            while let Some(j) = stack.pop() {
+                let n = &nodes[j];
+                if n.prim_count == 0 {
+                    stack.extend([n.first_index as usize, n.first_index as usize + 1]);
+                } else {
+                    out.extend_from_slice(
+                        &bvh2.primitive_indices[n.first_index as usize..(n.first_index + n.prim_count) as usize],
+                    );
+                }
+            }
+            out
+        };
+        let a = |i: usize| f64::from(area(prims(i).iter().fold(EMPTY, |u, &p| union(u, boxes[p as usize]))));
+        let leaf = |i: usize| {
+            let p = prims(i);
+            let t = p.iter().filter(|&&q| triangle[q as usize]).count();
+            (fits(p.len(), t) || nodes[i].prim_count != 0).then(|| f64::from(tests(p.len(), t)) * a(i))
+        };
+        fn cuts(nodes: &[obvhs::bvh2::node::Bvh2Node], i: usize) -> Vec<Vec<usize>> {
+            let mut out = vec![vec![i]];
+            if nodes[i].prim_count == 0 {
+                let l = nodes[i].first_index as usize;
+                for x in cuts(nodes, l) {
+                    for y in cuts(nodes, l + 1) {
+                        if x.len() + y.len() <= WIDTH {
+                            out.push([x.clone(), y].concat());
+                        }
+                    }
+                }
+            }
+            out
+        }
+        // The children of an inner node opened: the cheapest cut of each side.
+        fn opened(nodes: &[obvhs::bvh2::node::Bvh2Node], i: usize, child: &dyn Fn(usize) -> f64) -> f64 {
+            let l = nodes[i].first_index as usize;
+            let mut best = f64::INFINITY;
+            for x in cuts(nodes, l) {
+                for y in cuts(nodes, l + 1) {
+                    if x.len() + y.len() <= WIDTH {
+                        best = best.min(x.iter().chain(&y).map(|&c| child(c)).sum());
+                    }
+                }
+            }
+            best
+        }
+        fn as_child(
+            nodes: &[obvhs::bvh2::node::Bvh2Node],
+            i: usize,
+            leaf: &dyn Fn(usize) -> Option<f64>,
+            a: &dyn Fn(usize) -> f64,
+        ) -> f64 {
+            let as_leaf = leaf(i).unwrap_or(f64::INFINITY);
+            if nodes[i].prim_count != 0 {
+                return as_leaf;
+            }
+            let node = f64::from(NODE_COST) * a(i) + opened(nodes, i, &|c| as_child(nodes, c, leaf, a));
+            as_leaf.min(node)
+        }
+        let root_leaf = leaf(0).unwrap_or(f64::INFINITY);
+        let inside = if nodes[0].prim_count == 0 {
+            root_leaf.min(opened(nodes, 0, &|c| as_child(nodes, c, &leaf, &a)))
+        } else {
+            root_leaf
+        };
+        f64::from(NODE_COST) * a(0) + inside
+    }
+
+    #[test]
+    fn the_collapse_is_the_cheapest_layout_of_the_binary_tree() {
+        for (side, spheres) in [(0, 1), (0, 3), (1, 2), (2, 0), (0, 9), (0, 13), (2, 6), (3, 0), (0, 17)] {
+            let (boxes, triangle) = scene(side, spheres);
+            let aabbs: Vec<Aabb> = boxes.iter().map(|&(lo, hi)| Aabb::new(lo, hi)).collect();
+            let p = BvhBuildParams::medium_build();
+            let bvh2 = PlocBuilder::with_capacity(aabbs.len()).build(
+                p.ploc_search_distance,
+                &aabbs,
+                (0..aabbs.len() as u32).collect(),
+                p.sort_precision,
+                p.search_depth_threshold,
+            );
+            let tri = |i: usize| triangle[i].then_some(([Vec3A::ZERO; 3], Vec3A::Z, 0, 0));
+            let (bvh, order) = collapse(&bvh2, &boxes, &tri);
+            let ours = wide_cost(&bvh, &order, &triangle);
+            let best = cheapest(&bvh2, &boxes, &triangle);
+            assert!(
+                (ours - best).abs() <= 1e-5 * best,
+                "{side}, {spheres}: the collapse costs {ours}, the cheapest layout {best}"
+            );
+        }
     }
 
     #[test]
