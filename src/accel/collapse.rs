@@ -20,7 +20,7 @@
 //!
 //! (It replaced a greedy collapse, top down as Embree's wide builders open their
 //! children: the child of largest area opened until a node held eight. The optimal
-//! one visits 2–11% fewer nodes on the SPD scenes; docs/benchmarks.md.)
+//! one visits up to 11% fewer nodes on the SPD scenes; docs/benchmarks.md.)
 
 use super::wide::{LeafTriangle, WIDTH, WideBvh};
 use glam::Vec3A;
@@ -36,7 +36,7 @@ const MAX_OTHERS: usize = 3;
 /// The cost of a node visit, in leaf tests (a 4-wide test of triangles, or the test
 /// of one sphere or cone), for the surface-area heuristic of the collapse. At 1 the
 /// trees had more nodes and fewer tests, and teapot traced 1.07× slower than with the
-/// greedy collapse before; at 2 no SPD scene is slower (docs/benchmarks.md).
+/// greedy collapse before; at 2 none is slower beyond noise (docs/benchmarks.md).
 const NODE_COST: f32 = 2.0;
 
 /// A box as its two corners.
