@@ -366,18 +366,22 @@ mod tests {
         (boxes, triangle)
     }
 
-    fn built(boxes: &[Bounds], triangle: &[bool]) -> (WideBvh, Vec<u32>) {
+    /// obvhs's binary tree over `boxes`, as snell's build makes it (before reinsertion).
+    fn binary(boxes: &[Bounds]) -> Bvh2 {
         let aabbs: Vec<Aabb> = boxes.iter().map(|&(lo, hi)| Aabb::new(lo, hi)).collect();
         let p = BvhBuildParams::medium_build();
-        let bvh2 = PlocBuilder::with_capacity(aabbs.len()).build(
+        PlocBuilder::with_capacity(aabbs.len()).build(
             p.ploc_search_distance,
             &aabbs,
             (0..aabbs.len() as u32).collect(),
             p.sort_precision,
             p.search_depth_threshold,
-        );
+        )
+    }
+
+    fn built(boxes: &[Bounds], triangle: &[bool]) -> (WideBvh, Vec<u32>) {
         let tri = |i: usize| triangle[i].then_some(([Vec3A::ZERO; 3], Vec3A::Z, 0, 0));
-        collapse(&bvh2, boxes, &tri)
+        collapse(&binary(boxes), boxes, &tri)
     }
 
     #[test]
@@ -510,15 +514,7 @@ mod tests {
     fn the_collapse_is_the_cheapest_layout_of_the_binary_tree() {
         for (side, spheres) in [(0, 1), (0, 3), (1, 2), (2, 0), (0, 9), (0, 13), (2, 6), (3, 0), (0, 17)] {
             let (boxes, triangle) = scene(side, spheres);
-            let aabbs: Vec<Aabb> = boxes.iter().map(|&(lo, hi)| Aabb::new(lo, hi)).collect();
-            let p = BvhBuildParams::medium_build();
-            let bvh2 = PlocBuilder::with_capacity(aabbs.len()).build(
-                p.ploc_search_distance,
-                &aabbs,
-                (0..aabbs.len() as u32).collect(),
-                p.sort_precision,
-                p.search_depth_threshold,
-            );
+            let bvh2 = binary(&boxes);
             let tri = |i: usize| triangle[i].then_some(([Vec3A::ZERO; 3], Vec3A::Z, 0, 0));
             let (bvh, order) = collapse(&bvh2, &boxes, &tri);
             let ours = wide_cost(&bvh, &order, &triangle);
