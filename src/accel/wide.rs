@@ -503,9 +503,23 @@ impl WideBvh {
         if self.nodes.is_empty() {
             return;
         }
+        // The root first: a ray that enters none of its children (most of an SPD
+        // scene's sky) is done without borrowing a stack.
+        *nodes += 1;
+        let root = &self.nodes[0];
+        let (near, mask) = root.intersect(ray, *tmax);
+        if mask == 0 {
+            return;
+        }
         let mut stack = Stack::new();
         // The node or leaf being visited; the stack holds the rest, nearest on top.
-        let mut current = 0u32;
+        let first = mask.trailing_zeros() as usize;
+        let rest = mask & (mask - 1);
+        let mut current = if rest == 0 {
+            root.child[first]
+        } else {
+            nearest_first(root, &near, first, rest, &mut stack)
+        };
         loop {
             if current & (LEAF | TRIANGLES) == LEAF | TRIANGLES {
                 let index = (current & INDEX) as usize;
