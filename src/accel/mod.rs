@@ -28,7 +28,7 @@ mod instance;
 mod wide;
 
 pub use instance::Instance;
-use wide::{Decided, NodeRay, WideBvh};
+use wide::{Decided, NodeRay, Root, WideBvh};
 
 /// Padding of each primitive's box, relative to its own coordinates: bounds such as a
 /// sphere's centre ± radius are rounded, and this covers that rounding many times.
@@ -343,27 +343,52 @@ impl Accel {
     /// The closest-hit walk: every primitive whose box the ray enters before `tmax`,
     /// over every part, near to far, handed to `visit` with the current `tmax`, which
     /// it lowers at each hit. Counts node visits and primitive tests.
+    /// `entry` is the ray's [`Entry`].
     #[inline(always)]
     fn walk_closest<'a>(
         &'a self,
         ray: &TestRay,
+        entry: &Entry,
         mut tmax: f32,
         counts: &mut RayCounts,
         mut visit: impl FnMut(usize, Option<Decided<'a>>, &mut f32),
     ) {
-        let nray = NodeRay::new(ray.ray.o, ray.ray.d);
         let (mut nodes, mut tests) = (0u64, 0u64);
-        for part in &self.parts {
-            part.bvh.closest(
-                &nray,
-                &ray.woop,
-                &mut tmax,
-                (&mut nodes, &mut tests),
-                |id, hit, tmax| visit(part.first + id, hit, tmax),
-            );
+        for (k, part) in self.parts.iter().enumerate() {
+            // The first part's root was tested with this tmax; the others' are
+            // tested with the tmax as the parts before it left it.
+            let root = if k == 0 {
+                entry.root
+            } else {
+                part.bvh.root(&entry.ray, tmax)
+            };
+            if let Some(root) = root {
+                part.bvh.closest(
+                    root,
+                    &entry.ray,
+                    &ray.woop,
+                    &mut tmax,
+                    (&mut nodes, &mut tests),
+                    |id, hit, tmax| visit(part.first + id, hit, tmax),
+                );
+            }
         }
         counts.node_visits += nodes;
         counts.prim_tests += tests;
+    }
+
+    /// A closest-hit ray's way in: its node-test form and the first BVH's root test,
+    /// or None (that one node visit counted) when it enters no child of the only
+    /// root, so that a ray leaving the scene sets up no triangle test.
+    #[inline(always)]
+    fn enter(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<Entry> {
+        let nray = NodeRay::new(ray.o, ray.d);
+        let root = self.parts.first().and_then(|p| p.bvh.root(&nray, tmax));
+        if self.parts.len() <= 1 && root.is_none_or(|(_, mask)| mask == 0) {
+            counts.node_visits += u64::from(root.is_some());
+            return None;
+        }
+        Some(Entry { ray: nray, root })
     }
 
     /// The any-hit walk: every primitive whose box the ray enters before `tmax`, in
@@ -391,6 +416,13 @@ impl Accel {
         counts.prim_tests += tests;
         flow
     }
+}
+
+/// A ray as the closest-hit walk starts it ([`Accel::enter`]).
+struct Entry {
+    ray: NodeRay,
+    /// The first BVH's root test (None for an empty tree).
+    root: Option<Root>,
 }
 
 /// The primitives in the core of the scene, and the outliers far outside it
@@ -435,8 +467,9 @@ fn split_outliers(prims: Vec<Item>) -> (Vec<Item>, Vec<Item>) {
 
 #[inline(never)]
 fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayCounts) -> Option<SurfaceHit> {
+    let entry = accel.enter(ray, tmax, counts)?;
     let r = TestRay::new(ray);
-    let (id, h, decided) = nearest(accel, &r, tmax, from, counts)?;
+    let (id, h, decided) = nearest(accel, &r, &entry, tmax, from, counts)?;
     if let Some(d) = decided {
         // A triangle the leaf test decided. A flat one's surface point is built from
         // the leaf, which the walk has just read, not from the primitive, which would
@@ -469,8 +502,9 @@ fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayC
 /// [`Accel::nearest`], out of line as [`closest_hit`] is.
 #[inline(never)]
 fn nearest_only(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<Nearest> {
+    let entry = accel.enter(ray, tmax, counts)?;
     let r = TestRay::new(ray);
-    nearest(accel, &r, tmax, NO_PRIM, counts).map(|(id, hit, _)| Nearest { prim: id as u32, hit })
+    nearest(accel, &r, &entry, tmax, NO_PRIM, counts).map(|(id, hit, _)| Nearest { prim: id as u32, hit })
 }
 
 /// The closest-hit walk and its primitive tests: the nearest primitive hit before
@@ -480,13 +514,14 @@ fn nearest_only(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> 
 fn nearest<'a>(
     accel: &'a Accel,
     r: &TestRay,
+    entry: &Entry,
     tmax: f32,
     from: u32,
     counts: &mut RayCounts,
 ) -> Option<(usize, Hit, Option<Decided<'a>>)> {
     let mut best: Option<(usize, Hit, Option<Decided<'a>>)> = None;
     let mut inner = RayCounts::default();
-    accel.walk_closest(r, tmax, counts, |id, decided, tmax| {
+    accel.walk_closest(r, entry, tmax, counts, |id, decided, tmax| {
         if id as u32 == from {
             return;
         }

@@ -268,6 +268,10 @@ impl NodeRay {
     }
 }
 
+/// A root's node test ([`WideBvh::root`]): each child's entry distance and the mask
+/// of the children entered.
+pub type Root = ([Vec4; 2], u32);
+
 /// 1 + 2γ₃, the widening of each far distance.
 const FAR_SCALE: f32 = 1.0 + 2.0 * gamma(3);
 
@@ -485,29 +489,38 @@ impl WideBvh {
         ControlFlow::Continue(())
     }
 
+    /// The root's node test for a ray: its children's entry distances and the mask
+    /// of those it enters before `tmax`, where [`WideBvh::closest`] starts; None for
+    /// an empty tree.
+    #[inline(always)]
+    pub fn root(&self, ray: &NodeRay, tmax: f32) -> Option<Root> {
+        self.nodes.first().map(|n| n.intersect(ray, tmax))
+    }
+
     /// Every primitive (by its index in leaf order) in a leaf whose box the ray enters
     /// before `tmax`, handed to `visit` with the current `tmax`, which it may lower;
     /// for a triangle whose hit the 4-wide leaf test decided, with that hit (closer
     /// than `tmax`), which `visit` takes as the triangle's own test would give it.
     /// Children are visited near to far, and any entered beyond `tmax` when it is
     /// popped is skipped. Adds the node visits to `nodes`.
+    ///
+    /// `entry` is [`WideBvh::root`] for the same ray and `tmax`: a ray that enters
+    /// none of the root's children (most of an SPD scene's sky) is done then, before
+    /// its triangle test is set up or a stack borrowed.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     pub fn closest<'a>(
         &'a self,
+        entry: Root,
         ray: &NodeRay,
         woop: &WoopRay,
         tmax: &mut f32,
         (nodes, tests): (&mut u64, &mut u64),
         mut visit: impl FnMut(usize, Option<Decided<'a>>, &mut f32),
     ) {
-        if self.nodes.is_empty() {
-            return;
-        }
-        // The root first: a ray that enters none of its children (most of an SPD
-        // scene's sky) is done without borrowing a stack.
         *nodes += 1;
         let root = &self.nodes[0];
-        let (near, mask) = root.intersect(ray, *tmax);
+        let (near, mask) = entry;
         if mask == 0 {
             return;
         }
