@@ -123,8 +123,9 @@ pub fn collapse(bvh: &Bvh2, boxes: &[Bounds], triangle: &dyn Fn(usize) -> Option
     let mut children = Vec::with_capacity(WIDTH);
     while let Some((start, wide)) = work.pop() {
         children.clear();
-        if plan.fills(start) {
-            plan.lanes(bvh, start, &mut children);
+        // (Every wide node but the root is made of a binary node the plan opens.)
+        if start != 0 || plan.root_opens {
+            plan.opened(bvh, start, WIDTH, &mut children);
         } else {
             children.push(start);
         }
@@ -239,19 +240,8 @@ impl Plan {
         self.node[i]
     }
 
-    /// Whether the wide node made of binary node `start` holds its children opened
-    /// (else `start` is its one child).
-    fn fills(&self, start: usize) -> bool {
-        if start == 0 { self.root_opens } else { self.node[start] }
-    }
-
-    /// The children of the wide node made of binary node `i` (an inner node): its
-    /// two children's subtrees opened into the eight lanes.
-    fn lanes(&self, bvh: &Bvh2, i: usize, out: &mut Vec<usize>) {
-        self.opened(bvh, i, WIDTH, out);
-    }
-
-    /// Inner node `i`'s two children's subtrees in at most `j` ≥ 2 lanes.
+    /// Inner node `i`'s two children's subtrees in at most `j` ≥ 2 lanes: with `j`
+    /// of [`WIDTH`], the children of the wide node made of `i`.
     fn opened(&self, bvh: &Bvh2, i: usize, j: usize, out: &mut Vec<usize>) {
         let l = bvh.nodes[i].first_index as usize;
         let k = self.split[i][j - 2] as usize;

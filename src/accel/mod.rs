@@ -145,7 +145,8 @@ const FULL_REINSERTION: usize = 16_384;
 /// SPD scenes the fuller pass saves 10–17% of the node visits per ray on balls, tree
 /// and teapot (3–5% on the others) and traces in 0.92× the time on balls, 0.97–1.0×
 /// on the others, for 3–35 ms more setup, which a render of a few rays per
-/// primitive does not win back (docs/benchmarks.md, "A fuller reinsertion pass").
+/// primitive does not win back (docs/benchmarks.md, "A better tree from the same
+/// build").
 fn build_params(n: usize) -> BvhBuildParams {
     if n > 100_000 {
         return BvhBuildParams::fast_build();
@@ -342,8 +343,8 @@ impl Accel {
 
     /// The closest-hit walk: every primitive whose box the ray enters before `tmax`,
     /// over every part, near to far, handed to `visit` with the current `tmax`, which
-    /// it lowers at each hit. Counts node visits and primitive tests.
-    /// `entry` is the ray's [`Entry`].
+    /// it lowers at each hit, from the ray's [`Entry`]. Counts node visits and
+    /// primitive tests.
     #[inline(always)]
     fn walk_closest<'a>(
         &'a self,

@@ -504,9 +504,10 @@ impl WideBvh {
     /// Children are visited near to far, and any entered beyond `tmax` when it is
     /// popped is skipped. Adds the node visits to `nodes`.
     ///
-    /// `entry` is [`WideBvh::root`] for the same ray and `tmax`: a ray that enters
-    /// none of the root's children (most of an SPD scene's sky) is done then, before
-    /// its triangle test is set up or a stack borrowed.
+    /// `entry` is [`WideBvh::root`] for the same ray and `tmax`, which the caller
+    /// tests first (`Accel::enter`), so that a ray entering none of the root's
+    /// children (most of an SPD scene's sky) sets up no triangle test; here it
+    /// borrows no stack either.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub fn closest<'a>(
