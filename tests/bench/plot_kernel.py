@@ -1,5 +1,6 @@
 """Plot docs/images/kernel-vs-embree.png from the Markdown table that
-`cargo bench --bench kernel` prints (kept in docs/kernel-vs-embree.md).
+`cargo bench --bench kernel` prints (kept in docs/kernel-vs-embree.md): its first
+table, the run the plot shows.
 
 Usage: python3 tests/bench/plot_kernel.py docs/kernel-vs-embree.md docs/images/kernel-vs-embree.png
 Needs matplotlib (not part of the test setup).
@@ -14,6 +15,9 @@ import matplotlib.pyplot as plt
 rows = []
 columns = None
 for line in open(sys.argv[1]):
+    if rows and line.startswith("## "):
+        # Only the first table: later sections hold runs on other machines.
+        break
     cells = [c.strip() for c in line.strip().strip("|").split("|")]
     if cells and cells[0] == "mesh":
         # The header names the columns (the table has gained some over time).
