@@ -6,7 +6,7 @@
 //! added into the film in row order, so the image has the same bits for any number
 //! of threads, and a crop the same bits as the whole image there.
 
-use crate::film::{Accum, Albedo, Film, FilmSample, FilmSpec, Layers, Window};
+use crate::film::{Accum, Albedo, Buffer, Film, FilmSample, FilmSpec, Layers, Window};
 use crate::integrator::{CameraSample, Integrator, PixelSample, RayCounts};
 use crate::sampler::{SampleRng, jitter, strata};
 use crate::scene::{Camera, Scene};
@@ -464,8 +464,10 @@ fn render_corners(
     // freed: fresh pages cost a fault each, and keeping every row until the end took
     // a twentieth of tetra's trace in page faults.
     let (w, h) = (settings.width as usize, settings.height as usize);
-    let mut xyz = vec![[0.0f64; 3]; w * h];
-    let mut coverage = vec![0.0f32; w * h];
+    // In huge pages where the system has them: the film's first touch is part of the
+    // trace (crate::film::Buffer).
+    let mut xyz = Buffer::zeroed(w * h);
+    let mut coverage = Buffer::zeroed(w * h);
     let rows: Vec<Mutex<Option<Vec<Corner>>>> = (0..ch).map(|_| Mutex::new(None)).collect();
     let tallies: Vec<OnceLock<Tally>> = (0..ch).map(|_| OnceLock::new()).collect();
     // Per pixel row, how many of its two corner rows are done; per corner row, how

@@ -13,8 +13,10 @@
 //! So every pixel's sums are added in the same order, whatever the thread count, and
 //! a crop of the image adds exactly what the whole image adds there.
 
+mod buffer;
 mod filter;
 
+pub use buffer::Buffer;
 pub use filter::Filter;
 
 use crate::colour::{Adaptation, ColourSpace};
@@ -490,8 +492,8 @@ impl FilmSpec {
             display: (self.width, self.height),
             origin: (acc.window.x0, acc.window.y0),
             filter: self.filter,
-            xyz: Vec::with_capacity(n),
-            coverage: Vec::with_capacity(n),
+            xyz: Buffer::zeroed(n),
+            coverage: Buffer::zeroed(n),
             passes: Vec::new(),
             ids: [Vec::new(), Vec::new()],
             spectral: None,
@@ -520,9 +522,9 @@ impl FilmSpec {
         for i in 0..n {
             let v = &acc.sums[i * o.len..(i + 1) * o.len];
             let inv = if v[0] != 0.0 { 1.0 / v[0] } else { 0.0 };
-            film.xyz.push([v[1] * inv, v[2] * inv, v[3] * inv]);
+            film.xyz[i] = [v[1] * inv, v[2] * inv, v[3] * inv];
             let coverage = (v[4] * inv) as f32;
-            film.coverage.push(coverage);
+            film.coverage[i] = coverage;
             // Surface passes: the mean over the samples that hit.
             let (hit_inv, d) = match o.surface {
                 Some(at) => {
@@ -655,9 +657,9 @@ pub struct Film {
     pub origin: (u32, u32),
     pub filter: Filter,
     /// Filtered mean XYZ of each pixel's samples.
-    pub xyz: Vec<[f64; 3]>,
+    pub xyz: Buffer<[f64; 3]>,
     /// Filtered fraction of each pixel's camera samples that hit a surface.
-    pub coverage: Vec<f32>,
+    pub coverage: Buffer<f32>,
     /// The data passes asked for, each `channels()` values per pixel.
     pub passes: Vec<(Pass, Vec<f32>)>,
     /// Cryptomatte: per pixel, each object's (then material's) share, largest first.
@@ -668,7 +670,7 @@ pub struct Film {
 
 impl Film {
     /// A film of colour and coverage only (the SPD's corner sampling).
-    pub fn beauty(width: u32, height: u32, xyz: Vec<[f64; 3]>, coverage: Vec<f32>) -> Film {
+    pub fn beauty(width: u32, height: u32, xyz: Buffer<[f64; 3]>, coverage: Buffer<f32>) -> Film {
         Film {
             width,
             height,
