@@ -35,11 +35,10 @@ impl<T: Pod> Buffer<T> {
     /// `len` zeros.
     pub fn zeroed(len: usize) -> Buffer<T> {
         let bytes = len.saturating_mul(size_of::<T>());
-        let store = if bytes >= MAPPED_BYTES {
-            map(bytes).map_or_else(|| Store::Heap(vec![T::zeroed(); len]), Store::Mapped)
-        } else {
-            Store::Heap(vec![T::zeroed(); len])
-        };
+        let store = (bytes >= MAPPED_BYTES)
+            .then(|| map(bytes))
+            .flatten()
+            .map_or_else(|| Store::Heap(vec![T::zeroed(); len]), Store::Mapped);
         Buffer { store, len }
     }
 
