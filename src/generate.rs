@@ -1,9 +1,11 @@
 //! Procedural NFF scenes of any size, in the spirit of Haines' SPD generators
 //! (written for snell, not ported): a sphereflake and a Sierpinski tetrahedron, which
 //! the scaling benchmark (docs/spd.md) renders from about 10³ to 10⁶ primitives; and
-//! two SPD databases that ../shared does not carry, rings and gears, built to the
-//! scene descriptions of Haines' `rings.c` and `gears.c` (the view, lights,
-//! materials and geometry those programs define; data/README.md names the source).
+//! the six SPD databases that ../shared does not carry (rings, gears, lattice,
+//! shells, jacks and sombrero), built to the scene descriptions of the SPD's
+//! `rings.c`, `gears.c`, `lattice.c`, `shells.c`, `jacks.c` and `sombrero.c` (the
+//! view, lights, materials and geometry those programs define, written as their NFF
+//! output writes them; data/README.md names the source).
 
 use glam::DVec3;
 use std::fmt::Write;
@@ -23,6 +25,19 @@ pub enum Generator {
     /// SPD gears: n³ gears of 36 teeth, each two concave 144-sided faces and 144
     /// rectangles, some of them glass, on a reflective floor (n = 4: 64 gears).
     Gears,
+    /// SPD lattice: a cube of (n+1)³ shiny spheres, each joined to its neighbours
+    /// along the axes by matte cylinders, 3n(n+1)² of them; six lights (n = 12:
+    /// 2,197 spheres and 6,084 cylinders).
+    Lattice,
+    /// SPD shells: Pickover's sea shell, about 180·2ⁿ overlapping spheres along a
+    /// logarithmic spiral, from 16.9 down to 0.0035 in radius (n = 5: 5,761).
+    Shells,
+    /// SPD jacks: a jack (three cylinders and six spheres) with a half-size jack in
+    /// each of its octants, recursively: (8ⁿ − 1)/7 jacks (n = 1: one).
+    Jacks,
+    /// SPD sombrero: the height field cos(2πr)·e^(−r) on a w × w grid, w = 32·2ⁿ⁻¹,
+    /// as 2(w − 1)² triangles (n = 1: 1,922).
+    Sombrero,
 }
 
 impl Generator {
@@ -37,6 +52,16 @@ impl Generator {
             // Per gear: 144 rectangles of two triangles and two 144-gons of 142; the
             // floor's two.
             Generator::Gears => n.pow(3) * (2 * 144 + 2 * 142) + 2,
+            Generator::Lattice => (n + 1).pow(3) + 3 * n * (n + 1).pow(2),
+            Generator::Shells => {
+                let (first, last) = shell_steps(depth);
+                (last - first + 1) as u64
+            }
+            Generator::Jacks => 9 * (8u64.pow(depth) - 1) / 7,
+            Generator::Sombrero => {
+                let w = sombrero_width(depth);
+                2 * (w - 1) * (w - 1)
+            }
         }
     }
 
@@ -48,6 +73,18 @@ impl Generator {
             Generator::Tetra => 6,
             Generator::Rings => 7,
             Generator::Gears => 4,
+            Generator::Lattice => 12,
+            Generator::Shells => 5,
+            Generator::Jacks => 1,
+            Generator::Sombrero => 1,
+        }
+    }
+
+    /// The least depth that makes a scene: the SPD's size factors start at 1.
+    pub fn min_depth(self) -> u32 {
+        match self {
+            Generator::Sphereflake | Generator::Tetra => 0,
+            _ => 1,
         }
     }
 
@@ -58,6 +95,10 @@ impl Generator {
             Generator::Tetra => 10,
             Generator::Rings => 40,
             Generator::Gears => 16,
+            Generator::Lattice => 60,
+            Generator::Shells => 12,
+            Generator::Jacks => 7,
+            Generator::Sombrero => 6,
         }
     }
 
@@ -68,6 +109,10 @@ impl Generator {
             Generator::Tetra => tetra(depth),
             Generator::Rings => rings(depth),
             Generator::Gears => gears(depth),
+            Generator::Lattice => lattice(depth),
+            Generator::Shells => shells(depth),
+            Generator::Jacks => jacks(depth),
+            Generator::Sombrero => sombrero(depth),
         }
     }
 }
@@ -79,9 +124,15 @@ fn view(s: &mut String, from: DVec3, at: DVec3, up: DVec3) {
 }
 
 fn view_hither(s: &mut String, from: DVec3, at: DVec3, up: DVec3, hither: f64) {
+    view_as(s, [from, at, up], 45.0, hither, 512);
+}
+
+/// The view as `lib_output_viewpoint` writes it in NFF: from, at and up, the field of
+/// view in degrees, hither, and a square resolution.
+fn view_as(s: &mut String, [from, at, up]: [DVec3; 3], angle: f64, hither: f64, resolution: u32) {
     let _ = writeln!(
         s,
-        "v\nfrom {} {} {}\nat {} {} {}\nup {} {} {}\nangle 45\nhither {hither}\nresolution 512 512",
+        "v\nfrom {} {} {}\nat {} {} {}\nup {} {} {}\nangle {angle}\nhither {hither}\nresolution {resolution} {resolution}",
         from.x, from.y, from.z, at.x, at.y, at.z, up.x, up.y, up.z
     );
 }
@@ -89,7 +140,17 @@ fn view_hither(s: &mut String, from: DVec3, at: DVec3, up: DVec3, hither: f64) {
 /// The Phong exponent of the SPD's materials, whose highlights fall to half at 37°
 /// from the mirror direction: ln ½ / ln cos 37°.
 fn spd_phong() -> f64 {
-    0.5f64.ln() / 37f64.to_radians().cos().ln()
+    phong_at(37.0)
+}
+
+/// The Phong exponent whose highlight falls to half at `degrees` from the mirror
+/// direction, as the SPD's `lib_output_color` computes it (100000 for 0°).
+fn phong_at(degrees: f64) -> f64 {
+    if degrees <= 0.0 {
+        100000.0
+    } else {
+        0.5f64.ln() / degrees.to_radians().cos().ln()
+    }
 }
 
 /// An NFF fill line: colour, K_D, K_S, Phong exponent, T, index of refraction.
@@ -284,6 +345,190 @@ fn gears(size: u32) -> String {
                 );
                 polygon(&mut s, &bottom);
             }
+        }
+    }
+    s
+}
+
+fn cylinder(s: &mut String, a: DVec3, b: DVec3, r: f64) {
+    let _ = writeln!(s, "c\n{} {} {} {r}\n{} {} {} {r}", a.x, a.y, a.z, b.x, b.y, b.z);
+}
+
+fn sphere(s: &mut String, c: DVec3, r: f64) {
+    let _ = writeln!(s, "s {} {} {} {r}", c.x, c.y, c.z);
+}
+
+fn lattice(size: u32) -> String {
+    let n = size.max(1) as f64;
+    let step = 1.0 / n;
+    // Sphere and tube radii, and how far inside each sphere a tube starts.
+    let (ball, tube) = (0.25 / n, 0.0625 / n);
+    let inset = ball * (1.0 - (0.0625f64 / 0.25).sqrt()) * 0.99;
+    let mut s = String::from(HEADER_BACKGROUND);
+    let mid = ((size >> 1) as f64 + 0.5) * step;
+    let from = DVec3::new(mid, 1.0, 1.0 - 1.0 / (2.0 * n));
+    let at = DVec3::new(mid, -1.0, -1.0 - 1.0 / (2.0 * n));
+    view_as(&mut s, [from, at, DVec3::new(0.2, 1.0, 0.0)], 60.0, 0.0, 512);
+    for l in [
+        [2.0, 0.5, 0.5],
+        [-1.0, 0.5, 0.5],
+        [0.5, 2.0, 0.5],
+        [0.5, -1.0, 0.5],
+        [0.5, 0.5, 2.0],
+        [0.5, 0.5, -1.0],
+    ] {
+        let _ = writeln!(s, "l {} {} {}", l[0], l[1], l[2]);
+    }
+    // The spheres white and shiny, the tubes along x, y and z red, green and blue.
+    let mut last = None;
+    let mut material = |s: &mut String, which: usize| {
+        if last != Some(which) {
+            last = Some(which);
+            match which {
+                0 => fill(s, [0.9; 3], 0.5, 0.5, phong_at(37.0), 0.0, 0.0),
+                axis => {
+                    let mut rgb = [0.1; 3];
+                    rgb[axis - 1] = 0.9;
+                    fill(s, rgb, 0.99, 0.0, phong_at(0.0), 0.0, 0.0);
+                }
+            }
+        }
+    };
+    for x in 0..=size {
+        for y in 0..=size {
+            for z in 0..=size {
+                let c = DVec3::new(x as f64, y as f64, z as f64) * step;
+                material(&mut s, 0);
+                sphere(&mut s, c, ball);
+                for (axis, k) in [x, y, z].into_iter().enumerate() {
+                    if k != size {
+                        let d = DVec3::AXES[axis];
+                        material(&mut s, axis + 1);
+                        cylinder(&mut s, c + d * inset, c + d * (step - inset), tube);
+                    }
+                }
+            }
+        }
+    }
+    s
+}
+
+/// The first and last step of the shell's spiral at size `n`: the SPD's
+/// −⌊2s/3⌋ to ⌊s/3⌋ for s = ⌊180·2ⁿ⌋.
+fn shell_steps(n: u32) -> (i64, i64) {
+    let steps = (180.0 * 2f64.powi(n as i32)) as i64;
+    (-steps * 2 / 3, steps / 3)
+}
+
+fn shells(size: u32) -> String {
+    use std::f64::consts::PI;
+    let mut s = String::from(HEADER_BACKGROUND);
+    let view = [DVec3::new(-6.0, -60.0, 35.0), DVec3::new(0.0, 8.0, -15.0), DVec3::Z];
+    view_as(&mut s, view, 45.0, 0.5, 512);
+    s.push_str("l -100 -100 100\n");
+    fill(&mut s, [1.0, 0.8, 0.4], 0.8, 0.2, phong_at(10.0), 0.0, 1.0);
+    // Pickover's shell with the SPD's constants: r = k·e^(a·θ), z = β·r, and the
+    // sphere's radius r/γ, for k = 1, a = 0.15, β = −2, γ = 1.
+    let steps = (180.0 * 2f64.powi(size as i32)) as i64;
+    let (first, last) = shell_steps(size);
+    for i in first..=last {
+        let angle = 3.0 * 6.0 * PI * i as f64 / steps as f64;
+        let r = (0.15 * angle).exp();
+        let (sin, cos) = angle.sin_cos();
+        sphere(&mut s, DVec3::new(r * sin, r * cos, -2.0 * r), r);
+    }
+    s
+}
+
+/// The jacks, turned as `jacks.c` turns them: 20° about y and then 30° about x,
+/// both clockwise seen from the axis.
+fn jacks(size: u32) -> String {
+    let mut s = String::from("b 0.2 0.05 0.2\n");
+    view_as(
+        &mut s,
+        [DVec3::new(0.0, 0.0, -8.0), DVec3::ZERO, DVec3::Y],
+        25.0,
+        0.001,
+        256,
+    );
+    s.push_str("l -10 3 -20\n");
+    fill(&mut s, [0.737, 0.561, 0.561], 0.7, 0.7, phong_at(20.0), 0.0, 1.0);
+    let turn = glam::DMat3::from_rotation_x(-30f64.to_radians()) * glam::DMat3::from_rotation_y(-20f64.to_radians());
+    jack(&mut s, &turn, DVec3::ZERO, 1.0, 1, size.max(1));
+    s
+}
+
+/// One jack at `offset`, `scale` times the first's size, and below `max` a jack
+/// half its size in each octant: cylinders along the axes from −1 to 1 of radius
+/// 0.1 and spheres of radius 0.2 at their ends, all scaled by 0.75 so that no two
+/// jacks touch.
+fn jack(s: &mut String, turn: &glam::DMat3, offset: DVec3, scale: f64, depth: u32, max: u32) {
+    let place = |p: DVec3| *turn * (offset + p * scale * 0.75);
+    let size = scale * 0.75;
+    for d in DVec3::AXES {
+        cylinder(s, place(-d), place(d), 0.1 * size);
+    }
+    for d in DVec3::AXES.into_iter().chain(DVec3::AXES.map(|d| -d)) {
+        sphere(s, place(d), 0.2 * size);
+    }
+    if depth < max {
+        for i in [-0.5, 0.5] {
+            for j in [-0.5, 0.5] {
+                for k in [-0.5, 0.5] {
+                    let child = offset + DVec3::new(i, j, k) * scale;
+                    jack(s, turn, child, scale * 0.5, depth + 1, max);
+                }
+            }
+        }
+    }
+}
+
+/// The sombrero's grid: 32·2ⁿ⁻¹ points a side.
+fn sombrero_width(n: u32) -> u64 {
+    32 << (n.max(1) - 1)
+}
+
+fn sombrero(size: u32) -> String {
+    let w = sombrero_width(size) as usize;
+    let mut s = String::from(HEADER_BACKGROUND);
+    view_as(
+        &mut s,
+        [DVec3::new(0.0, 5.0, -8.0), DVec3::ZERO, DVec3::Z],
+        40.0,
+        0.01,
+        512,
+    );
+    s.push_str("l 10 10 -10\n");
+    fill(&mut s, [1.0, 0.1, 0.1], 0.8, 0.0, phong_at(40.0), 0.0, 1.0);
+    // The SPD samples the function at steps of 8/w over [−4, 4) (in f32), and places
+    // the samples at steps of 8/(w − 1) over [−4, 4] in x and z, at y = −3 + height.
+    let mut height = vec![vec![0.0f32; w]; w];
+    let step = 8.0 / w as f64;
+    let mut y = -4.0f64;
+    for row in height.iter_mut() {
+        let mut x = -4.0f64;
+        for h in row.iter_mut() {
+            let r = (x * x + y * y).sqrt();
+            // (sombrero.c writes π as 3.14159265358, 3·10⁻¹² from it: the heights, in
+            // f32, are the same.)
+            *h = (3.0 * (2.0 * std::f64::consts::PI * r).cos() * (-r).exp() / 3.0) as f32;
+            x += step;
+        }
+        y += step;
+    }
+    let spacing = 8.0 / (w - 1) as f64;
+    let point = |i: usize, j: usize| {
+        DVec3::new(
+            -4.0 + j as f64 * spacing,
+            -3.0 + f64::from(height[i][j]),
+            -4.0 + i as f64 * spacing,
+        )
+    };
+    for i in 0..w - 1 {
+        for j in 0..w - 1 {
+            let (a, b, c, d) = (point(i, j), point(i + 1, j + 1), point(i, j + 1), point(i + 1, j));
+            polygon(&mut s, &[a, b, c]);
+            polygon(&mut s, &[a, d, b]);
         }
     }
     s

@@ -619,6 +619,103 @@ fn generated_rings_and_gears_have_haines_published_counts() {
 }
 
 #[test]
+fn generated_lattice_shells_jacks_and_sombrero_have_the_spd_counts() {
+    use snell::generate::Generator;
+    let count = |text: &str, f: &dyn Fn(&str) -> bool| text.lines().filter(|l| f(l)).count();
+    // lattice.c's table: (n+1)³ spheres and 3n(n+1)² cylinders, six lights.
+    for (n, spheres, cylinders) in [(1, 8, 12), (2, 27, 54), (3, 64, 144), (5, 216, 540), (12, 2197, 6084)] {
+        let text = Generator::Lattice.nff(n);
+        assert_eq!(entity_counts(&text), [spheres, cylinders, 0, 0], "lattice, size {n}");
+        let scene = nff(&text).unwrap();
+        assert_eq!(scene.accel.primitive_count() as u64, Generator::Lattice.primitives(n));
+        assert_eq!(scene.lights.len(), 6);
+    }
+    // shells.c: steps = 180·2ⁿ and the spiral from step −2·steps/3 to steps/3, both
+    // ends included (its table rounds this to 180·2ⁿ spheres).
+    for n in [1, 2, 5] {
+        let text = Generator::Shells.nff(n);
+        let steps = 180 << n;
+        assert_eq!(entity_counts(&text), [steps + 1, 0, 0, 0], "shells, size {n}");
+        let scene = nff(&text).unwrap();
+        assert_eq!(scene.accel.primitive_count() as u64, Generator::Shells.primitives(n));
+        assert_eq!(scene.lights.len(), 1);
+    }
+    // jacks.c: each jack three cylinders and six spheres, and eight half-size jacks
+    // in its octants down to depth n: (8ⁿ − 1)/7 jacks.
+    for n in [1, 2, 3] {
+        let jacks = (8usize.pow(n) - 1) / 7;
+        let text = Generator::Jacks.nff(n);
+        assert_eq!(entity_counts(&text), [6 * jacks, 3 * jacks, 0, 0], "jacks, size {n}");
+        let scene = nff(&text).unwrap();
+        assert_eq!(scene.accel.primitive_count() as u64, Generator::Jacks.primitives(n));
+        // The sphere radii: 0.2 × 0.75 for the first jack, halved at each depth.
+        let mut radii: Vec<f64> = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("s "))
+            .map(|l| l.split_whitespace().nth(3).unwrap().parse().unwrap())
+            .collect();
+        radii.sort_by(f64::total_cmp);
+        radii.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+        let expect: Vec<f64> = (0..n).rev().map(|d| 0.15 / f64::from(1 << d)).collect();
+        assert_eq!(radii.len(), expect.len());
+        for (r, e) in radii.iter().zip(&expect) {
+            assert!((r - e).abs() < 1e-12, "jacks, size {n}: radius {r}, expected {e}");
+        }
+    }
+    // sombrero.c's table: a 32·2ⁿ⁻¹ grid a side, two triangles per cell, its
+    // heights −3 + cos(2πr)·e^(−r), within [−4, −2].
+    for (n, w) in [(1, 32), (2, 64)] {
+        let text = Generator::Sombrero.nff(n);
+        assert_eq!(
+            count(&text, &|l| l == "p 3"),
+            2 * (w - 1) * (w - 1),
+            "sombrero, size {n}"
+        );
+        let scene = nff(&text).unwrap();
+        assert_eq!(scene.accel.primitive_count() as u64, Generator::Sombrero.primitives(n));
+        let heights = text
+            .lines()
+            .filter(|l| l.split_whitespace().count() == 3 && !l.starts_with(char::is_alphabetic))
+            .map(|l| l.split_whitespace().nth(1).unwrap().parse::<f64>().unwrap());
+        let (lo, hi) = heights.fold((f64::MAX, f64::MIN), |(lo, hi), y| (lo.min(y), hi.max(y)));
+        assert!(
+            (-4.0..=-2.0).contains(&lo) && (-4.0..=-2.0).contains(&hi),
+            "sombrero heights {lo}..{hi}"
+        );
+        // The grid reaches the peak at its centre sample (r = 0, cos 0 · e⁰ = 1).
+        assert_eq!(hi, -2.0);
+    }
+    assert_eq!(
+        [
+            Generator::Lattice,
+            Generator::Shells,
+            Generator::Jacks,
+            Generator::Sombrero
+        ]
+        .map(|g| g.default_depth()),
+        [12, 5, 1, 1]
+    );
+}
+
+/// The default lattice's eye rays, against the invariants Havran and Sixta published
+/// for it ("Comparison of hierarchical grids", Ray Tracing News 12(1), 1999; the
+/// SPD's docs/havran_stats_grids.txt): of 263,169 eye rays (513²), 261,170 hit. Their
+/// camera is not exactly snell's (on the five SPD scenes of ../shared snell's eye
+/// hits are 0–0.3% fewer than theirs), so the count is held to 0.1%: a view or a
+/// lattice built wrong by one sphere spacing misses by far more.
+#[test]
+fn the_generated_lattice_meets_havrans_eye_ray_invariant() {
+    let scene = nff(&snell::generate::Generator::Lattice.nff(12)).unwrap();
+    let r = render(&scene, &spd_settings(&scene, 512), &|| {});
+    assert_eq!(r.counts.camera, 263_169);
+    let hits = r.counts.camera_hits as f64;
+    assert!(
+        (hits - 261_170.0).abs() <= 261_170.0 * 1e-3,
+        "lattice: {hits} eye rays hit, Havran and Sixta count 261,170"
+    );
+}
+
+#[test]
 fn a_ring_object_is_the_edge_midpoints_of_a_dodecahedron() {
     // The 30 sphere centres of one object (size 1) are the vertices of an
     // icosidodecahedron, the dodecahedron's edge midpoints: 30 distinct points on one

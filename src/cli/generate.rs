@@ -11,7 +11,8 @@ pub struct GenerateArgs {
     #[arg(value_enum)]
     pub kind: Generator,
     /// Recursion depth (sphereflake 0–7, tetra 0–10), or the SPD size factor (rings
-    /// 1–40, gears 1–16) [default: the size Haines published: 4, 6, 7 and 4]
+    /// 1–40, gears 1–16, lattice 1–60, shells 1–12, jacks 1–7, sombrero 1–6)
+    /// [default: the size the SPD publishes: 4, 6, 7, 4, 12, 5, 1 and 1]
     #[arg(long)]
     pub depth: Option<u32>,
     /// Where to write the NFF file [default: standard output].
@@ -29,8 +30,7 @@ pub fn run(args: &GenerateArgs) -> Result<()> {
             args.kind.primitives(max)
         );
     }
-    let least = u32::from(matches!(args.kind, Generator::Rings | Generator::Gears));
-    if depth < least {
+    if depth < args.kind.min_depth() {
         bail!("--depth 0 makes no {:?}: the size factor is at least 1", args.kind);
     }
     if let Some(out) = &args.output {

@@ -6,13 +6,16 @@ Usage: python3 tests/bench/povray.py [--runs N] [--spd DIR] [--out docs/povray.m
 What it does, from a clean checkout:
 - installs povray (Debian package) when it is missing;
 - builds snell in release mode;
-- takes the five SPD scenes of ../shared, and writes two more SPD databases at
-  their published sizes with `snell generate` (rings: 4,200 cylinders and 4,200
-  spheres; gears: 64 gears of concave 144-gons and rectangles, some of glass);
+- takes the five SPD scenes of ../shared, and writes the six other SPD databases
+  at their published sizes with `snell generate` (rings: 4,200 cylinders and 4,200
+  spheres; gears: 64 gears of concave 144-gons and rectangles, some of glass;
+  lattice: 2,197 spheres and 6,084 cylinders; shells: 5,761 overlapping spheres;
+  jacks: one jack of 3 cylinders and 6 spheres, at 256x256; sombrero: 1,922
+  triangles);
 - converts each NFF scene with snell's own converter (`snell pov`, src/pov.rs);
 - renders each scene N times (default 3) with both renderers, alternating, at the
-  same settings: 512x512, no antialiasing, max depth 5, no adaptive cutoff, both
-  cores. snell runs in --spd mode (one ray per pixel corner, 513x513 eye rays);
+  same settings: the scene's resolution (512x512 but for jacks), no antialiasing,
+  max depth 5, no adaptive cutoff, both cores. snell runs in --spd mode (one ray per pixel corner, 513x513 eye rays);
   POV-Ray traces one ray per pixel centre (512x512), so snell traces 0.4% more eye
   rays;
 - reports the median of each time: parse (snell: reading the file plus building the
@@ -44,7 +47,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SCENES = ["balls", "mount", "teapot", "tetra", "tree"]
 # SPD databases ../shared does not carry, written by `snell generate` at their
 # published size.
-GENERATED = ["rings", "gears"]
+GENERATED = ["rings", "gears", "lattice", "shells", "jacks", "sombrero"]
 
 
 def ensure_povray():
@@ -90,10 +93,17 @@ def run_snell(snell, nff, work, threads=2):
     }
 
 
-def run_povray(pov, work):
+def resolution(nff):
+    """The NFF file's `resolution` line, as (width, height), or 512 x 512."""
+    m = re.search(r"^resolution\s+([0-9]+)\s+([0-9]+)", Path(nff).read_text(), re.M)
+    return (int(m.group(1)), int(m.group(2))) if m else (512, 512)
+
+
+def run_povray(pov, work, size=(512, 512)):
     start = time.perf_counter()
+    w, h = size
     p = subprocess.run(
-        ["povray", f"+I{pov}", f"+O{work / 'pov.png'}", "+W512", "+H512", "-A", "+WT2", "-D", "+FN", "-V", "+GS", "-GR"],
+        ["povray", f"+I{pov}", f"+O{work / 'pov.png'}", f"+W{w}", f"+H{h}", "-A", "+WT2", "-D", "+FN", "-V", "+GS", "-GR"],
         capture_output=True,
         text=True,
     )
@@ -162,7 +172,7 @@ def main():
             sn, pv, one = [], [], []
             for _ in range(args.runs):
                 sn.append(run_snell(snell, nff, work))
-                pv.append(run_povray(pov, work))
+                pv.append(run_povray(pov, work, resolution(nff)))
                 # One thread, in the same rounds, so that both see the same load.
                 one.append(run_snell(snell, nff, work, threads=1)["trace"])
             med = lambda runs, k: statistics.median(r[k] for r in runs)
@@ -194,8 +204,9 @@ def main():
     lines = [
         "# snell against POV-Ray 3.7 on the SPD scenes",
         "",
-        "The five SPD scenes of ../shared, and rings and gears written by `snell generate` "
-        "at the size Haines published (src/generate.rs).",
+        "The five SPD scenes of ../shared, and the six other SPD databases (rings, gears, "
+        "lattice, shells, jacks, sombrero) written by `snell generate` at the size the SPD "
+        "publishes (src/generate.rs).",
         "",
         "Written by `python3 tests/bench/povray.py` "
         f"(median of {args.runs} alternating runs per renderer and scene).",
@@ -203,7 +214,7 @@ def main():
         f"- Date: {datetime.date.today().isoformat()}",
         f"- Machine: {machine()}",
         f"- POV-Ray: {pov_version}",
-        "- Settings for both: 512×512, no antialiasing, max trace depth 5, no adaptive "
+        "- Settings for both: the scene's resolution (512×512; jacks 256×256), no antialiasing, max trace depth 5, no adaptive "
         "cutoff, 2 threads. snell: `--spd` (513×513 corner rays, classic shading, "
         "32 wavelengths); POV-Ray: one ray per pixel (`-A +WT2`, `max_trace_level 5`, "
         "`adc_bailout 0`), scene from `snell pov`.",
