@@ -509,9 +509,11 @@ fn sombrero(size: u32) -> String {
         let mut x = -4.0f64;
         for h in row.iter_mut() {
             let r = (x * x + y * y).sqrt();
-            // (sombrero.c writes π as 3.14159265358, 3·10⁻¹² from it: the heights, in
-            // f32, are the same.)
-            *h = (3.0 * (2.0 * std::f64::consts::PI * r).cos() * (-r).exp() / 3.0) as f32;
+            // sombrero.c's own π, 3.14159265358: near the zeros of the cosine the
+            // heights differ from those of the true π by about 10⁻¹².
+            #[allow(clippy::approx_constant)]
+            let two_pi = 2.0 * 3.14159265358;
+            *h = (3.0 * (two_pi * r).cos() * (-r).exp() / 3.0) as f32;
             x += step;
         }
         y += step;
