@@ -130,6 +130,67 @@ fn sphere_at_scale(s: f32) -> Outcome {
     within(worst, 1e-5, "relative")
 }
 
+/// The SPD's shells at size 4 (2,881 spheres along a spiral, each 1% from the next,
+/// so that neighbours coincide to within 1e-5 of their distance over most of their
+/// area), from its own camera 70 away. A point the camera sees from the air lies
+/// outside every sphere, so a shadow or mirror ray spawned from it, going outward,
+/// may enter a sphere but never leave one first. Counts the corners (257², every
+/// other one of the SPD's 513²) whose shadow ray's nearest crossing, or whose mirror
+/// ray's hit, is a sphere left from inside: there were 18 (dark dots in the render)
+/// before a sphere hit's error counted the error of its distance.
+fn shells_spawned_rays() -> Outcome {
+    use snell::accel::Crossing;
+    let text = snell::generate::Generator::Shells.nff(4);
+    let scene = Scene::parse_format(
+        &text,
+        snell::scene::Format::Nff,
+        Path::new("shells.nff"),
+        Path::new("."),
+    )
+    .unwrap();
+    let light = Vec3A::new(-100.0, -100.0, 100.0);
+    let a = &scene.accel;
+    let mut counts = snell::stats::RayCounts::default();
+    let (mut bad, mut seen) = (0usize, 0usize);
+    for y in (0..=512).step_by(2) {
+        for x in (0..=512).step_by(2) {
+            let ray = scene.camera.ray(x as f32, y as f32);
+            let Some(hit) = a.closest_hit(&ray, f32::INFINITY) else {
+                continue;
+            };
+            seen += 1;
+            let ng = if ray.d.dot(hit.ng) < 0.0 { hit.ng } else { -hit.ng };
+            // The shadow ray, as the integrator casts it (docs/stability.md).
+            let to = light - hit.p;
+            let wi = to.normalize();
+            if ng.dot(wi) > 0.0 {
+                let shadow = Ray::new(spawn_origin(hit.p, hit.p_error, ng, wi), wi);
+                let mut crossings = Vec::new();
+                a.shadow_from(
+                    &shadow,
+                    to.length() * (1.0 - 1e-4),
+                    hit.leaving(wi),
+                    &mut counts,
+                    |_, c| {
+                        crossings.push(c);
+                        Crossing::Continue
+                    },
+                );
+                let nearest = crossings.iter().min_by(|p, q| p.t.total_cmp(&q.t));
+                bad += usize::from(nearest.is_some_and(|c| !c.entering));
+            }
+            // The mirror ray.
+            let dir = ray.d - ng * (2.0 * ray.d.dot(ng));
+            let mirror = Ray::new(spawn_origin(hit.p, hit.p_error, ng, dir), dir);
+            if let Some(h) = a.closest_hit_from(&mirror, f32::INFINITY, hit.leaving(dir), &mut counts) {
+                bad += usize::from(h.ng.dot(dir) > 0.0);
+            }
+        }
+    }
+    assert!(seen > 5_000, "the camera sees the shell at {seen} corners");
+    within(bad as f64, 0.0, "rays")
+}
+
 /// Rays spawned from hits on a sphere of radius s: outward ones never hit it again;
 /// inward ones cross it and meet the far side at the chord 2 r cos θ.
 fn spawned_from_sphere(s: f32) -> Outcome {
@@ -384,6 +445,11 @@ const CASES: &[Case] = &[
         "spawn_sphere_offset_1e5",
         "the same at (1e5, 1e5, −1e5), where f32 steps are 0.008 (128 steps across)",
         || spawned_from_sphere_at(1.0, Vec3A::new(1e5, 1e5, -1e5)),
+    ),
+    (
+        "spawn_shells",
+        "shadow and mirror rays from 257² corners of the SPD's shells (spheres 1% apart): none leaves a sphere it never entered",
+        shells_spawned_rays,
     ),
     ("triangle_1e-6", "triangle 1e-6 across seen from 2e-6", || {
         triangle_at_scale(1e-6)

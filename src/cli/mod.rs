@@ -44,7 +44,7 @@ pub enum Command {
     Merge(MergeArgs),
     /// Render one frame as tiles on a Slurm cluster, and merge them (docs/farm.md).
     Farm(FarmArgs),
-    /// Write a procedural NFF scene: a sphereflake, a Sierpinski tetrahedron, or the SPD's rings or gears.
+    /// Write a procedural NFF scene: a sphereflake, a Sierpinski tetrahedron, or one of the SPD's rings, gears, lattice, shells, jacks and sombrero.
     Generate(GenerateArgs),
 }
 

@@ -83,6 +83,24 @@ impl Sphere {
         Some(if t0 <= t1 { (t0, t1) } else { (t1, t0) })
     }
 
+    /// How far the distance to a crossing may be from the exact one, for a ray from
+    /// `o`: γ₆(|o − c| + r). The Hearn–Baker roots round b = f·d and f − (f·d)d to
+    /// a few γ of |f| = |o − c|, and c/q adds its own; the deepest a computed point
+    /// was found inside a neighbour in the SPD's shells (sizes 2 to 6) was
+    /// γ₄·₄(|o − c| + r), so γ₆ leaves room (docs/stability.md).
+    ///
+    /// The re-projection makes the point exact on this sphere, but which of two
+    /// surfaces a ray meets first was decided by these distances: where another
+    /// surface passes within this error of the point (shells' spheres are 1% apart
+    /// and coincide over most of their area), the point can lie inside it, and a
+    /// shadow ray from there was blocked where it left that sphere. Counting this
+    /// error along the ray in the point's error moves spawned rays out of any surface
+    /// that close.
+    #[inline]
+    fn distance_error(&self, o: Vec3A) -> f32 {
+        gamma(6) * ((o - self.center).length() + self.radius)
+    }
+
     /// The ray in the space where the sphere is round, and the factor that turns
     /// distances there into world distances.
     #[inline]
@@ -145,7 +163,7 @@ impl Sphere {
         // (For an ellipsoid, the object-space ray's origin was rounded to f32 once
         // more: one rounding of the point's own size more.)
         let rounding = if self.transform.is_some() { gamma(2) } else { gamma(1) };
-        let err_local = rel.abs() * gamma(5) + p_local.abs() * rounding;
+        let err_local = rel.abs() * gamma(5) + p_local.abs() * rounding + d.abs() * self.distance_error(o);
         let n_local = rel / self.radius;
         let (p, p_error, n) = match &self.transform {
             None => (p_local, err_local, n_local),
