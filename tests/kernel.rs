@@ -497,3 +497,66 @@ fn rays_leaving_an_exact_plane_through_zero_test_nothing() {
         assert_eq!(tested, 0, "axis {axis}: rays leaving the plane tested its triangles");
     }
 }
+
+/// Leaves of two to four plain spheres are tested four lanes at a time
+/// (`SphereLeaf` in src/accel/wide.rs) with the operations of the sphere's own test,
+/// so they must give its very numbers. On clouds of 2,000 overlapping spheres (a
+/// seventh of them seen only from inside), at three scales: every closest hit is the
+/// nearest of the spheres' own tests, to the bit, and every shadow walk finds the
+/// bits of all their crossings before tmax, no more and no fewer.
+#[test]
+fn sphere_leaves_give_the_spheres_own_hits_to_the_bit() {
+    let mut rng = SampleRng::new(29, 0, 0);
+    for scale in [1e-3, 1.0, 1e4] {
+        let mut g = Geometry::default();
+        let mut spheres = Vec::new();
+        for i in 0..2000u32 {
+            let c = point(&mut rng, scale, DVec3::ZERO).as_vec3a();
+            let r = (scale * 0.03 * (0.5 + rng.uniform() as f64)) as f32;
+            let mut s = Sphere::new(c, r, i, &Transform::IDENTITY);
+            if i % 7 == 0 {
+                s = s.inside_only();
+            }
+            spheres.push(s.clone());
+            g.prims.push(Primitive::Sphere(s));
+        }
+        let accel = Accel::build(g);
+        let (mut hits, mut crossed) = (0, 0);
+        for _ in 0..5000 {
+            let o = point(&mut rng, scale * 1.4, DVec3::splat(-0.2 * scale)).as_vec3a();
+            let d = direction(&mut rng).as_vec3a();
+            let ray = Ray::new(o, d);
+            let nearest = spheres
+                .iter()
+                .filter_map(|s| s.intersect(&ray, f32::INFINITY))
+                .min_by(f32::total_cmp);
+            let hit = accel.closest_hit(&ray, f32::INFINITY);
+            assert_eq!(
+                hit.as_ref().map(|h| h.t.to_bits()),
+                nearest.map(f32::to_bits),
+                "scale {scale}: {ray:?}"
+            );
+            hits += usize::from(hit.is_some());
+            let tmax = (scale * rng.uniform() as f64) as f32;
+            let mut expected: Vec<(u32, bool)> = spheres
+                .iter()
+                .flat_map(|s| s.crossings(&ray, tmax))
+                .flatten()
+                .map(|c| (c.t.to_bits(), c.entering))
+                .collect();
+            let mut found = Vec::new();
+            accel.shadow(&ray, tmax, &mut Default::default(), |_, c| {
+                found.push((c.t.to_bits(), c.entering));
+                Crossing::Continue
+            });
+            expected.sort_unstable();
+            found.sort_unstable();
+            assert_eq!(found, expected, "scale {scale}: {ray:?}, tmax {tmax}");
+            crossed += found.len();
+        }
+        assert!(
+            hits > 1500 && crossed > 5000,
+            "scale {scale}: {hits} hits, {crossed} crossings"
+        );
+    }
+}

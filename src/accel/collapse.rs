@@ -22,7 +22,7 @@
 //! children: the child of largest area opened until a node held eight. The optimal
 //! one visits up to 11% fewer nodes on the SPD scenes; docs/benchmarks.md.)
 
-use super::wide::{LeafTriangle, WIDTH, WideBvh};
+use super::wide::{LeafSphere, LeafTriangle, WIDTH, WideBvh};
 use glam::Vec3A;
 use obvhs::bvh2::Bvh2;
 
@@ -73,7 +73,12 @@ fn tests(count: usize, triangles: usize) -> f32 {
 /// primitives: leaf references index positions in that order. `boxes` are the
 /// primitives' boxes and `triangle` gives each primitive that is a triangle, both by
 /// the primitive's index in obvhs's input.
-pub fn collapse(bvh: &Bvh2, boxes: &[Bounds], triangle: &dyn Fn(usize) -> Option<LeafTriangle>) -> (WideBvh, Vec<u32>) {
+pub fn collapse(
+    bvh: &Bvh2,
+    boxes: &[Bounds],
+    triangle: &dyn Fn(usize) -> Option<LeafTriangle>,
+    sphere: &dyn Fn(usize) -> Option<LeafSphere>,
+) -> (WideBvh, Vec<u32>) {
     let nodes = &bvh.nodes;
     let mut out = WideBvh::default();
     let mut order = Vec::with_capacity(boxes.len());
@@ -154,7 +159,7 @@ pub fn collapse(bvh: &Bvh2, boxes: &[Bounds], triangle: &dyn Fn(usize) -> Option
                 } else {
                     MAX_TRIANGLES
                 };
-                run(&mut out, &mut order, &ids, split, boxes, &is_triangle, triangle)
+                run(&mut out, &mut order, &ids, split, boxes, &is_triangle, triangle, sphere)
             };
             out.set_child(wide, lane, reference, b);
         }
@@ -277,18 +282,19 @@ fn run(
     boxes: &[Bounds],
     is_triangle: &[bool],
     triangle: &dyn Fn(usize) -> Option<LeafTriangle>,
+    sphere: &dyn Fn(usize) -> Option<LeafSphere>,
 ) -> (u32, Bounds) {
     let b = ids.iter().fold(EMPTY, |b, &p| union(b, boxes[p as usize]));
     let triangles = ids.iter().filter(|&&p| is_triangle[p as usize]).count();
     if fits(ids.len(), triangles) {
         let first = order.len() as u32;
         order.extend_from_slice(ids);
-        return (out.leaf(first, ids, split, triangle), b);
+        return (out.leaf(first, ids, split, triangle, sphere), b);
     }
     let node = out.add_node();
     let part = ids.len().div_ceil(WIDTH).max(MAX_OTHERS);
     for (lane, chunk) in ids.chunks(part).enumerate() {
-        let (reference, b) = run(out, order, chunk, MAX_TRIANGLES, boxes, is_triangle, triangle);
+        let (reference, b) = run(out, order, chunk, MAX_TRIANGLES, boxes, is_triangle, triangle, sphere);
         out.set_child(node, lane, reference, b);
     }
     (node, b)
@@ -371,7 +377,7 @@ mod tests {
 
     fn built(boxes: &[Bounds], triangle: &[bool]) -> (WideBvh, Vec<u32>) {
         let tri = |i: usize| triangle[i].then_some(([Vec3A::ZERO; 3], Vec3A::Z, 0, 0));
-        collapse(&binary(boxes), boxes, &tri)
+        collapse(&binary(boxes), boxes, &tri, &|_| None)
     }
 
     #[test]
@@ -506,7 +512,7 @@ mod tests {
             let (boxes, triangle) = scene(side, spheres);
             let bvh2 = binary(&boxes);
             let tri = |i: usize| triangle[i].then_some(([Vec3A::ZERO; 3], Vec3A::Z, 0, 0));
-            let (bvh, order) = collapse(&bvh2, &boxes, &tri);
+            let (bvh, order) = collapse(&bvh2, &boxes, &tri, &|_| None);
             let ours = wide_cost(&bvh, &order, &triangle);
             let best = cheapest(&bvh2, &boxes, &triangle);
             assert!(
@@ -534,7 +540,7 @@ mod tests {
                 ..Bvh2::default()
             };
             let tri = |i: usize| triangle[i].then_some(([Vec3A::ZERO; 3], Vec3A::Z, 0, 0));
-            let (bvh, order) = collapse(&bvh2, &boxes, &tri);
+            let (bvh, order) = collapse(&bvh2, &boxes, &tri, &|_| None);
             let mut seen = leaves(&bvh, &order, &boxes, &triangle).concat();
             seen.sort_unstable();
             assert_eq!(seen, (0..n as u32).collect::<Vec<_>>());

@@ -28,7 +28,7 @@ mod instance;
 mod wide;
 
 pub use instance::Instance;
-use wide::{Decided, NodeRay, Root, WideBvh};
+use wide::{Decided, Found, NodeRay, Root, WideBvh};
 
 /// Padding of each primitive's box, relative to its own coordinates: bounds such as a
 /// sphere's centre ± radius are rounded, and this covers that rounding many times.
@@ -231,7 +231,12 @@ impl Accel {
             Primitive::Triangle(t) => Some((t.p, t.outward(attributes), t.material, prims[i].1)),
             _ => None,
         };
-        let (bvh, order) = collapse::collapse(&bvh2, &corners, &triangle);
+        // Plain spheres (no transform) go to 4-wide sphere leaves.
+        let sphere = |i: usize| match &prims[i].0 {
+            Primitive::Sphere(s) if s.transform.is_none() => Some((s.center, s.radius, s.material, s.inside_only)),
+            _ => None,
+        };
+        let (bvh, order) = collapse::collapse(&bvh2, &corners, &triangle, &sphere);
         // Lay the primitives out in leaf order, so that a leaf index is a primitive
         // index.
         let first = self.prims.len();
@@ -352,7 +357,7 @@ impl Accel {
         entry: &Entry,
         mut tmax: f32,
         counts: &mut RayCounts,
-        mut visit: impl FnMut(usize, Option<Decided<'a>>, &mut f32),
+        mut visit: impl FnMut(usize, Found<'a>, &mut f32),
     ) {
         let (mut nodes, mut tests) = (0u64, 0u64);
         for (k, part) in self.parts.iter().enumerate() {
@@ -522,16 +527,20 @@ fn nearest<'a>(
 ) -> Option<(usize, Hit, Option<Decided<'a>>)> {
     let mut best: Option<(usize, Hit, Option<Decided<'a>>)> = None;
     let mut inner = RayCounts::default();
-    accel.walk_closest(r, entry, tmax, counts, |id, decided, tmax| {
+    accel.walk_closest(r, entry, tmax, counts, |id, found, tmax| {
         if id as u32 == from {
             return;
         }
-        let hit = match decided {
-            Some(d) => Some(Hit::At {
-                t: d.hit.t,
-                local: d.hit.b,
-            }),
-            None => accel.prims[id].intersect(r, *tmax, &mut inner),
+        let (hit, decided) = match found {
+            Found::Triangle(d) => (
+                Some(Hit::At {
+                    t: d.hit.t,
+                    local: d.hit.b,
+                }),
+                Some(d),
+            ),
+            Found::Sphere(t) => (Some(Hit::at(t)), None),
+            Found::Test => (accel.prims[id].intersect(r, *tmax, &mut inner), None),
         };
         if let Some(h) = hit {
             *tmax = h.t();

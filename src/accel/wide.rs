@@ -44,10 +44,14 @@ const TRIANGLES: u32 = 1 << 30;
 /// next (five to eight triangles), so that a subtree of up to eight costs no node.
 const PAIR: u32 = 1 << 29;
 const INDEX: u32 = PAIR - 1;
+/// In a reference with [`LEAF`] and not [`TRIANGLES`]: the leaf is a
+/// [`SphereLeaf`], whose index is in the low 29 bits.
+const SPHERES: u32 = 1 << 29;
 
-/// The most primitives one tree may hold, so that a leaf reference has room for its
-/// first primitive ([`super::Accel::build`] splits larger sets).
-pub const MAX_PRIMITIVES: usize = 1 << 28;
+/// The most primitives one tree may hold, so that a plain leaf reference has room
+/// for its first primitive below [`SPHERES`] ([`super::Accel::build`] splits larger
+/// sets).
+pub const MAX_PRIMITIVES: usize = 1 << 27;
 
 /// One node: the boxes of up to eight children and what each child is.
 #[derive(Clone, Debug)]
@@ -71,6 +75,63 @@ pub struct WideNode {
 pub struct WideBvh {
     nodes: Vec<WideNode>,
     triangles: Vec<TriangleLeaf>,
+    spheres: Vec<SphereLeaf>,
+}
+
+/// A leaf of up to three plain spheres (no transform), their centres and radii as
+/// lanes, so that one 4-wide pass finds the roots of all of them, with the very
+/// operations of [`crate::geometry::Sphere`]'s own test, so with the same bits.
+#[derive(Clone, Debug)]
+pub struct SphereLeaf {
+    c: [Vec4; 3],
+    r: Vec4,
+    material: [u32; 4],
+    /// The lanes whose sphere is seen only from inside (its entry ignored).
+    inside_only: u32,
+    /// The leaf's first primitive; lane i is primitive `first + i`.
+    first: u32,
+    used: u32,
+}
+
+/// What a sphere leaf needs of a sphere: its centre, radius, material and whether
+/// only its inside is seen.
+pub type LeafSphere = (Vec3A, f32, u32, bool);
+
+/// Both roots of each lane's sphere, `t0 ≤ t1`, and the lanes with a real root
+/// ([`SphereLeaf::roots`]).
+struct SphereRoots {
+    real: u32,
+    t0: [f32; 4],
+    t1: [f32; 4],
+}
+
+impl SphereLeaf {
+    /// Each sphere's two roots along the ray from `o` in the unit direction `d`,
+    /// computed as `Sphere::roots` computes them (the same operations in the same
+    /// order, lane by lane): `real` has the lanes whose discriminant is not negative.
+    #[inline(always)]
+    fn roots(&self, o: Vec3A, d: Vec3A) -> SphereRoots {
+        let [ox, oy, oz] = o.to_array().map(Vec4::splat);
+        let [dx, dy, dz] = d.to_array().map(Vec4::splat);
+        let (fx, fy, fz) = (ox - self.c[0], oy - self.c[1], oz - self.c[2]);
+        // Vec3A::dot's order: (x·x' + y·y') + z·z'.
+        let b = (fx * dx + fy * dy) + fz * dz;
+        let (px, py, pz) = (fx - dx * b, fy - dy * b, fz - dz * b);
+        let r2 = self.r * self.r;
+        let disc = r2 - ((px * px + py * py) + pz * pz);
+        let c = ((fx * fx + fy * fy) + fz * fz) - r2;
+        let q = -b - disc.sqrt().copysign(b);
+        let zero = q.cmpeq(Vec4::ZERO);
+        let (a0, a1) = (c / q, q);
+        let ordered = a0.cmple(a1);
+        let t0 = Vec4::select(zero, Vec4::ZERO, Vec4::select(ordered, a0, a1));
+        let t1 = Vec4::select(zero, Vec4::ZERO, Vec4::select(ordered, a1, a0));
+        SphereRoots {
+            real: !disc.cmplt(Vec4::ZERO).bitmask() & self.used,
+            t0: t0.to_array(),
+            t1: t1.to_array(),
+        }
+    }
 }
 
 /// A block of up to four triangles (a leaf holds one or two), their vertices as lanes (`v[vertex][axis]`), so
@@ -221,6 +282,16 @@ impl Decided<'_> {
     pub fn object(&self) -> u32 {
         self.leaf.object[self.lane]
     }
+}
+
+/// What the closest-hit walk hands its visitor for a primitive: a triangle or
+/// sphere whose hit a leaf test decided (closer than the current tmax), or one for
+/// the primitive's own test.
+#[derive(Clone, Copy)]
+pub enum Found<'a> {
+    Test,
+    Triangle(Decided<'a>),
+    Sphere(f32),
 }
 
 /// What the 4-wide test found in a triangle leaf ([`TriangleLeaf::test`]).
@@ -429,11 +500,18 @@ impl WideBvh {
         ids: &[u32],
         split: usize,
         triangle: &dyn Fn(usize) -> Option<LeafTriangle>,
+        sphere: &dyn Fn(usize) -> Option<LeafSphere>,
     ) -> u32 {
         let tris: Option<Vec<LeafTriangle>> = ids.iter().map(|&i| triangle(i as usize)).collect();
-        // (A tree holds at most MAX_PRIMITIVES, so the index of a TriangleLeaf fits
-        // in INDEX.)
+        // (A tree holds at most MAX_PRIMITIVES, so the index of a TriangleLeaf or a
+        // SphereLeaf fits in INDEX.)
         let Some(tris) = tris.filter(|t| t.len() <= 8) else {
+            let balls: Option<Vec<LeafSphere>> = ids.iter().map(|&i| sphere(i as usize)).collect();
+            if let Some(balls) = balls.filter(|b| (2..=4).contains(&b.len())) {
+                let index = self.spheres.len() as u32;
+                self.sphere_block(first, &balls);
+                return LEAF | SPHERES | index;
+            }
             return LEAF | (first << 2) | ids.len() as u32;
         };
         let index = self.triangles.len() as u32;
@@ -445,6 +523,31 @@ impl WideBvh {
         self.block(first, &tris[..split]);
         self.block(first + split as u32, &tris[split..]);
         LEAF | TRIANGLES | PAIR | index
+    }
+
+    /// Append a [`SphereLeaf`] of up to four spheres, from position `first`. An
+    /// unused lane is a sphere of radius 0 at the origin, which `used` masks off.
+    fn sphere_block(&mut self, first: u32, balls: &[LeafSphere]) {
+        let mut c = [[0.0f32; 4]; 3];
+        let mut r = [0.0f32; 4];
+        let mut material = [0; 4];
+        let mut inside_only = 0;
+        for (lane, (centre, radius, m, inside)) in balls.iter().enumerate() {
+            for axis in 0..3 {
+                c[axis][lane] = centre[axis];
+            }
+            r[lane] = *radius;
+            material[lane] = *m;
+            inside_only |= u32::from(*inside) << lane;
+        }
+        self.spheres.push(SphereLeaf {
+            c: c.map(Vec4::from_array),
+            r: Vec4::from_array(r),
+            material,
+            inside_only,
+            first,
+            used: (1 << balls.len()) - 1,
+        });
     }
 
     /// Append a [`TriangleLeaf`] of up to four triangles, from position `first`.
@@ -517,7 +620,7 @@ impl WideBvh {
         woop: &WoopRay,
         tmax: &mut f32,
         (nodes, tests): (&mut u64, &mut u64),
-        mut visit: impl FnMut(usize, Option<Decided<'a>>, &mut f32),
+        mut visit: impl FnMut(usize, Found<'a>, &mut f32),
     ) {
         *nodes += 1;
         let root = &self.nodes[0];
@@ -546,7 +649,7 @@ impl WideBvh {
                         lanes &= lanes - 1;
                         let id = (leaf.first as usize) + i;
                         if found.hits & (1 << i) == 0 {
-                            visit(id, None, tmax);
+                            visit(id, Found::Test, tmax);
                             continue;
                         }
                         // The scalar test's own comparison with tmax, which an earlier
@@ -559,12 +662,33 @@ impl WideBvh {
                             t: found.t[i],
                             b: [found.b[0][i], found.b[1][i], found.b[2][i]],
                         };
-                        visit(id, Some(Decided { hit, leaf, lane: i }), tmax);
+                        visit(id, Found::Triangle(Decided { hit, leaf, lane: i }), tmax);
                     }
+                }
+            } else if current & SPHERES != 0 {
+                let leaf = &self.spheres[(current & INDEX) as usize];
+                *tests += u64::from(leaf.used.count_ones());
+                let roots = leaf.roots(woop.o, woop.d);
+                let mut lanes = roots.real;
+                while lanes != 0 {
+                    let i = lanes.trailing_zeros() as usize;
+                    lanes &= lanes - 1;
+                    // `Sphere::intersect` with the tmax as earlier lanes left it: the
+                    // entry when it lies in (0, tmax) and is seen, else the exit.
+                    let ok = |t: f32| t > 0.0 && t < *tmax;
+                    let (t0, t1) = (roots.t0[i], roots.t1[i]);
+                    let t = if leaf.inside_only & (1 << i) == 0 && ok(t0) {
+                        t0
+                    } else if ok(t1) {
+                        t1
+                    } else {
+                        continue;
+                    };
+                    visit(leaf.first as usize + i, Found::Sphere(t), tmax);
                 }
             } else if current & LEAF != 0 {
                 let _ = Self::leaf_primitives(current, tests, |id| {
-                    visit(id, None, tmax);
+                    visit(id, Found::Test, tmax);
                     ControlFlow::Continue(())
                 });
             } else {
@@ -637,6 +761,26 @@ impl WideBvh {
                         visit(id, crossing)?;
                     }
                 }
+            } else if current & SPHERES != 0 {
+                let leaf = &self.spheres[(current & INDEX) as usize];
+                *tests += u64::from(leaf.used.count_ones());
+                let roots = leaf.roots(woop.o, woop.d);
+                let mut lanes = roots.real;
+                while lanes != 0 {
+                    let i = lanes.trailing_zeros() as usize;
+                    lanes &= lanes - 1;
+                    // `Sphere::crossings`: where it enters (if seen), then where it
+                    // leaves, each in (0, tmax).
+                    let id = leaf.first as usize + i;
+                    let ok = |t: f32| t > 0.0 && t < tmax;
+                    let (t0, t1) = (roots.t0[i], roots.t1[i]);
+                    if leaf.inside_only & (1 << i) == 0 && ok(t0) {
+                        visit(id, Some((leaf.material[i], Cross { t: t0, entering: true })))?;
+                    }
+                    if ok(t1) {
+                        visit(id, Some((leaf.material[i], Cross { t: t1, entering: false })))?;
+                    }
+                }
             } else if current & LEAF != 0 {
                 Self::leaf_primitives(current, tests, |id| visit(id, None))?;
             } else {
@@ -686,6 +830,12 @@ impl WideBvh {
                     Child::Triangles {
                         first: blocks[0].first,
                         count: blocks.iter().map(|b| b.used.count_ones()).sum(),
+                    }
+                } else if r & SPHERES != 0 {
+                    let leaf = &self.spheres[(r & INDEX) as usize];
+                    Child::Others {
+                        first: leaf.first,
+                        count: leaf.used.count_ones(),
                     }
                 } else {
                     Child::Others {

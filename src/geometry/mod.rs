@@ -141,7 +141,7 @@ impl Hit {
     }
 
     #[inline]
-    fn at(t: f32) -> Hit {
+    pub fn at(t: f32) -> Hit {
         Hit::At { t, local: [0.0; 3] }
     }
 }
