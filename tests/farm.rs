@@ -292,7 +292,6 @@ fn farm_renders_on_slurm_merge_bit_identical_and_resume_after_a_cancel() {
     }
 
     // A cancelled tile: the merge cannot run; resume renders just that tile, same bits
-    let out = w.join("cancel.exr");
     // Slow enough (about 2 s a tile on one core) that tile 1 is seen running and
     // is cancelled before it ends: at spp 64 a tile took 0.13 s, and once the
     // renderer got faster it sometimes finished between two polls.
@@ -307,45 +306,59 @@ fn farm_renders_on_slurm_merge_bit_identical_and_resume_after_a_cancel() {
         "Z,N,objectId",
         "--cryptomatte",
     ];
-    let mut args = vec![
-        "farm",
-        "submit",
-        scene,
-        "-o",
-        out.to_str().unwrap(),
-        "--tiles",
-        "3",
-        "--cpus-per-task",
-        "1",
-    ];
-    args.extend(slow);
-    let o = cluster.snell(&args, w);
-    assert!(o.status.success(), "submit: {}", stderr(&o));
-    let array = stdout(&o)
-        .split("job array ")
-        .nth(1)
-        .and_then(|s| s.split_whitespace().next())
-        .unwrap()
-        .to_owned();
-    let task = format!("{array}_1");
-    assert!(
-        cluster.wait(120, || {
-            cluster
-                .command("squeue")
-                .args(["-h", "-r", "-j", &task, "-o", "%T"])
-                .output()
-                .is_ok_and(|o| stdout(&o).trim() == "RUNNING")
-        }),
-        "tile 1 never ran"
-    );
-    let _ = cluster.command("scancel").arg(&task).output();
-    assert!(
-        cluster.wait(180, || cluster.queue_empty()),
-        "the other jobs did not end"
-    );
-    assert!(!out.exists(), "no merge after a cancelled tile");
-    let st = stdout(&cluster.snell(&["farm", "status", out.to_str().unwrap()], w));
-    assert!(st.contains("failed") && st.contains("tile-1.log"), "{st}");
+    // The cancel races the tile: on a loaded machine (the other tests run beside
+    // this one) the tile can end between the poll that saw it running and the
+    // cancel. Then every tile is done and there is nothing to test: submit again.
+    let mut cancelled = None;
+    for attempt in 0..3 {
+        let out = w.join(format!("cancel-{attempt}.exr"));
+        let mut args = vec![
+            "farm",
+            "submit",
+            scene,
+            "-o",
+            out.to_str().unwrap(),
+            "--tiles",
+            "3",
+            "--cpus-per-task",
+            "1",
+        ];
+        args.extend(slow);
+        let o = cluster.snell(&args, w);
+        assert!(o.status.success(), "submit: {}", stderr(&o));
+        let array = stdout(&o)
+            .split("job array ")
+            .nth(1)
+            .and_then(|s| s.split_whitespace().next())
+            .unwrap()
+            .to_owned();
+        let task = format!("{array}_1");
+        assert!(
+            cluster.wait(120, || {
+                cluster
+                    .command("squeue")
+                    .args(["-h", "-r", "-j", &task, "-o", "%T"])
+                    .output()
+                    .is_ok_and(|o| stdout(&o).trim() == "RUNNING")
+            }),
+            "tile 1 never ran"
+        );
+        let _ = cluster.command("scancel").arg(&task).output();
+        assert!(
+            cluster.wait(180, || cluster.queue_empty()),
+            "the other jobs did not end"
+        );
+        let st = stdout(&cluster.snell(&["farm", "status", out.to_str().unwrap()], w));
+        if !st.contains("failed") {
+            eprintln!("attempt {attempt}: tile 1 ended before its cancel; submitting again:\n{st}");
+            continue;
+        }
+        assert!(!out.exists(), "no merge after a cancelled tile");
+        assert!(st.contains("tile-1.log"), "{st}");
+        cancelled = Some(out);
+        break;
+    }
+    let out = cancelled.expect("tile 1 ended before its cancel in all 3 attempts");
     // The merge, run by hand, refuses and names the tile and its log.
     let m = cluster.snell(&["farm", "merge", out.to_str().unwrap()], w);
     assert_eq!(m.status.code(), Some(2), "{}", stderr(&m));

@@ -132,6 +132,23 @@ impl SphereLeaf {
             t1: t1.to_array(),
         }
     }
+
+    /// For each sphere with a real root along `r`: its primitive, both roots, and
+    /// whether its entry is seen (not an inside-only sphere).
+    #[inline(always)]
+    fn real_roots(&self, r: &WoopRay) -> impl Iterator<Item = (usize, f32, f32, bool)> + '_ {
+        let roots = self.roots(r.o, r.d);
+        let mut lanes = roots.real;
+        std::iter::from_fn(move || {
+            if lanes == 0 {
+                return None;
+            }
+            let i = lanes.trailing_zeros() as usize;
+            lanes &= lanes - 1;
+            let seen = self.inside_only & (1 << i) == 0;
+            Some((self.first as usize + i, roots.t0[i], roots.t1[i], seen))
+        })
+    }
 }
 
 /// A block of up to four triangles (a leaf holds one or two), their vertices as lanes (`v[vertex][axis]`), so
@@ -668,23 +685,18 @@ impl WideBvh {
             } else if current & SPHERES != 0 {
                 let leaf = &self.spheres[(current & INDEX) as usize];
                 *tests += u64::from(leaf.used.count_ones());
-                let roots = leaf.roots(woop.o, woop.d);
-                let mut lanes = roots.real;
-                while lanes != 0 {
-                    let i = lanes.trailing_zeros() as usize;
-                    lanes &= lanes - 1;
+                for (id, t0, t1, seen) in leaf.real_roots(woop) {
                     // `Sphere::intersect` with the tmax as earlier lanes left it: the
                     // entry when it lies in (0, tmax) and is seen, else the exit.
                     let ok = |t: f32| t > 0.0 && t < *tmax;
-                    let (t0, t1) = (roots.t0[i], roots.t1[i]);
-                    let t = if leaf.inside_only & (1 << i) == 0 && ok(t0) {
+                    let t = if seen && ok(t0) {
                         t0
                     } else if ok(t1) {
                         t1
                     } else {
                         continue;
                     };
-                    visit(leaf.first as usize + i, Found::Sphere(t), tmax);
+                    visit(id, Found::Sphere(t), tmax);
                 }
             } else if current & LEAF != 0 {
                 let _ = Self::leaf_primitives(current, tests, |id| {
@@ -764,21 +776,16 @@ impl WideBvh {
             } else if current & SPHERES != 0 {
                 let leaf = &self.spheres[(current & INDEX) as usize];
                 *tests += u64::from(leaf.used.count_ones());
-                let roots = leaf.roots(woop.o, woop.d);
-                let mut lanes = roots.real;
-                while lanes != 0 {
-                    let i = lanes.trailing_zeros() as usize;
-                    lanes &= lanes - 1;
+                for (id, t0, t1, seen) in leaf.real_roots(woop) {
                     // `Sphere::crossings`: where it enters (if seen), then where it
                     // leaves, each in (0, tmax).
-                    let id = leaf.first as usize + i;
                     let ok = |t: f32| t > 0.0 && t < tmax;
-                    let (t0, t1) = (roots.t0[i], roots.t1[i]);
-                    if leaf.inside_only & (1 << i) == 0 && ok(t0) {
-                        visit(id, Some((leaf.material[i], Cross { t: t0, entering: true })))?;
+                    let material = leaf.material[id - leaf.first as usize];
+                    if seen && ok(t0) {
+                        visit(id, Some((material, Cross { t: t0, entering: true })))?;
                     }
                     if ok(t1) {
-                        visit(id, Some((leaf.material[i], Cross { t: t1, entering: false })))?;
+                        visit(id, Some((material, Cross { t: t1, entering: false })))?;
                     }
                 }
             } else if current & LEAF != 0 {
