@@ -54,7 +54,7 @@ impl Generator {
             Generator::Gears => n.pow(3) * (2 * 144 + 2 * 142) + 2,
             Generator::Lattice => (n + 1).pow(3) + 3 * n * (n + 1).pow(2),
             Generator::Shells => {
-                let (first, last) = shell_steps(depth);
+                let (_, first, last) = shell_steps(depth);
                 (last - first + 1) as u64
             }
             Generator::Jacks => 9 * (8u64.pow(depth) - 1) / 7,
@@ -250,8 +250,8 @@ fn rings(size: u32) -> String {
                         i - 1
                     };
                     let (a, b) = (*p + offset, points[previous] + offset);
-                    let _ = writeln!(s, "c\n{} {} {} {tube}\n{} {} {} {tube}", a.x, a.y, a.z, b.x, b.y, b.z);
-                    let _ = writeln!(s, "s {} {} {} {tube}", a.x, a.y, a.z);
+                    cylinder(&mut s, a, b, tube);
+                    sphere(&mut s, a, tube);
                 }
             }
         }
@@ -413,11 +413,11 @@ fn lattice(size: u32) -> String {
     s
 }
 
-/// The first and last step of the shell's spiral at size `n`: the SPD's
-/// −⌊2s/3⌋ to ⌊s/3⌋ for s = ⌊180·2ⁿ⌋.
-fn shell_steps(n: u32) -> (i64, i64) {
+/// The steps of the shell's spiral at size `n`, s = ⌊180·2ⁿ⌋, and its first and last
+/// step: the SPD's −⌊2s/3⌋ to ⌊s/3⌋.
+fn shell_steps(n: u32) -> (i64, i64, i64) {
     let steps = (180.0 * 2f64.powi(n as i32)) as i64;
-    (-steps * 2 / 3, steps / 3)
+    (steps, -steps * 2 / 3, steps / 3)
 }
 
 fn shells(size: u32) -> String {
@@ -429,8 +429,7 @@ fn shells(size: u32) -> String {
     fill(&mut s, [1.0, 0.8, 0.4], 0.8, 0.2, phong_at(10.0), 0.0, 1.0);
     // Pickover's shell with the SPD's constants: r = k·e^(a·θ), z = β·r, and the
     // sphere's radius r/γ, for k = 1, a = 0.15, β = −2, γ = 1.
-    let steps = (180.0 * 2f64.powi(size as i32)) as i64;
-    let (first, last) = shell_steps(size);
+    let (steps, first, last) = shell_steps(size);
     for i in first..=last {
         let angle = 3.0 * 6.0 * PI * i as f64 / steps as f64;
         let r = (0.15 * angle).exp();
@@ -500,8 +499,9 @@ fn sombrero(size: u32) -> String {
     );
     s.push_str("l 10 10 -10\n");
     fill(&mut s, [1.0, 0.1, 0.1], 0.8, 0.0, phong_at(40.0), 0.0, 1.0);
-    // The SPD samples the function at steps of 8/w over [−4, 4) (in f32), and places
-    // the samples at steps of 8/(w − 1) over [−4, 4] in x and z, at y = −3 + height.
+    // The SPD samples the function at steps of 8/w over [−4, 4), keeps each height
+    // in f32, and places the samples at steps of 8/(w − 1) over [−4, 4] in x and z,
+    // at y = −3 + height.
     let mut height = vec![vec![0.0f32; w]; w];
     let step = 8.0 / w as f64;
     let mut y = -4.0f64;

@@ -1,7 +1,8 @@
 //! snell's own 8-wide BVH and its traversal kernel.
 //!
 //! obvhs builds a binary tree (PLOC, reinsertion), and [`super::collapse`] turns it
-//! into this one, with leaves of one or two blocks of four triangles:
+//! into this one, with leaves of one or two blocks of four triangles (and blocks of
+//! two to four spheres, [`SphereLeaf`]):
 //!
 //! - **Full-precision boxes.** Each child's box is the exact f32 union of its
 //!   primitives' boxes, not the 8-bit grid of obvhs's compressed wide BVH, so a ray
@@ -78,7 +79,8 @@ pub struct WideBvh {
     spheres: Vec<SphereLeaf>,
 }
 
-/// A leaf of up to three plain spheres (no transform), their centres and radii as
+/// A leaf of two to four plain spheres (no transform; the collapse makes leaves of
+/// at most three), their centres and radii as
 /// lanes, so that one 4-wide pass finds the roots of all of them, with the very
 /// operations of [`crate::geometry::Sphere`]'s own test, so with the same bits.
 #[derive(Clone, Debug)]

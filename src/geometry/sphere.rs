@@ -149,7 +149,6 @@ impl Sphere {
         (q - self.center).length_squared() <= self.radius * self.radius
     }
 
-    /// The surface at distance `t` along `ray`.
     /// The surface at distance `t` along `ray`; its uv only when `uv` asks for it
     /// (else zero), as the longitude and latitude cost two inverse trigonometric
     /// functions.
