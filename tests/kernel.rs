@@ -501,13 +501,13 @@ fn rays_leaving_an_exact_plane_through_zero_test_nothing() {
 /// Leaves of two to four plain spheres are tested four lanes at a time
 /// (`SphereLeaf` in src/accel/wide.rs) with the operations of the sphere's own test,
 /// so they must give its very numbers. On clouds of 2,000 overlapping spheres (a
-/// seventh of them seen only from inside), at three scales: every closest hit is the
+/// seventh of them seen only from inside), at scales from 1e-6 to 1e9: every closest hit is the
 /// nearest of the spheres' own tests, to the bit, and every shadow walk finds the
 /// bits of all their crossings before tmax, no more and no fewer.
 #[test]
 fn sphere_leaves_give_the_spheres_own_hits_to_the_bit() {
     let mut rng = SampleRng::new(29, 0, 0);
-    for scale in [1e-3, 1.0, 1e4] {
+    for scale in [1e-6, 1e-3, 1.0, 1e4, 1e9] {
         let mut g = Geometry::default();
         let mut spheres = Vec::new();
         for i in 0..2000u32 {
