@@ -7,7 +7,7 @@
 //! of threads, and a crop the same bits as the whole image there.
 
 use crate::film::{Accum, Albedo, Buffer, Film, FilmSample, FilmSpec, Layers, Window};
-use crate::integrator::{CameraSample, Integrator, PixelSample, RayCounts};
+use crate::integrator::{CameraSample, Integrator, Occluders, PixelSample, RayCounts};
 use crate::sampler::{SampleRng, jitter, strata};
 use crate::scene::{Camera, Scene};
 use crate::settings::{PixelSampling, RenderSettings};
@@ -177,7 +177,16 @@ impl<'a> SampleMaker<'a> {
 
     /// Sample `s` of pixel (x, y) into `out`, its spectra `N` lanes wide; false (and
     /// counted) when its radiance is not finite.
-    fn sample<const N: usize>(&self, x: u32, y: u32, s: u32, tally: &mut Tally, out: &mut FilmSample) -> bool {
+    #[allow(clippy::too_many_arguments)]
+    fn sample<const N: usize>(
+        &self,
+        x: u32,
+        y: u32,
+        s: u32,
+        tally: &mut Tally,
+        occluders: &mut Occluders,
+        out: &mut FilmSample,
+    ) -> bool {
         let settings = self.settings;
         let (nx, ny) = self.strata;
         let pixel = y as u64 * settings.width as u64 + x as u64;
@@ -203,6 +212,7 @@ impl<'a> SampleMaker<'a> {
             Some(pixel),
             self.transparent_background,
             tally,
+            occluders,
             (x, y, s),
         );
         if let Some(xyz) = xyz {
@@ -225,9 +235,10 @@ fn trace_sample<const N: usize>(
     pixel: Option<PixelSample>,
     transparent_background: bool,
     tally: &mut Tally,
+    occluders: &mut Occluders,
     at: (u32, u32, u32),
 ) -> (Option<[f64; 3]>, CameraSample<N>) {
-    let mut sample = integrator.pixel_sample_in::<N>(ray, wl, rng, pixel, &mut tally.counts);
+    let mut sample = integrator.pixel_sample_in::<N>(ray, wl, rng, pixel, &mut tally.counts, occluders);
     if transparent_background && sample.first.is_none() {
         sample.l = SampledSpectrum::ZERO;
     }
@@ -276,13 +287,16 @@ fn film_row<const N: usize>(
     let spec = maker.spec;
     let mut acc = spec.row_accum(y);
     let mut tally = Tally::default();
+    // A shadow cache per row, so that what a row tests does not depend on the
+    // thread (see `Occluders`).
+    let mut occluders = Occluders::default();
     let mut sample = spec.empty_sample();
     for x in columns {
         if stop() {
             break;
         }
         for s in 0..maker.settings.spp {
-            if maker.sample::<N>(x, y, s, &mut tally, &mut sample) {
+            if maker.sample::<N>(x, y, s, &mut tally, &mut occluders, &mut sample) {
                 spec.add(&mut acc, &sample);
             }
         }
@@ -400,6 +414,7 @@ fn corner_row<const N: usize>(
     stop: &(dyn Fn() -> bool + Sync),
 ) -> CornerRow {
     let mut tally = Tally::default();
+    let mut occluders = Occluders::default();
     let cw = settings.width + 1;
     // Sized up front: a row collected from an iterator of unknown length grew by
     // reallocation.
@@ -412,7 +427,17 @@ fn corner_row<const N: usize>(
         let mut rng = SampleRng::new(settings.seed, corner, 0);
         let wl = integrator.wavelengths().sample(rng.uniform());
         let ray = camera.ray(x as f32, y as f32);
-        let (xyz, sample) = trace_sample::<N>(integrator, &ray, wl, &mut rng, None, false, &mut tally, (x, y, 0));
+        let (xyz, sample) = trace_sample::<N>(
+            integrator,
+            &ray,
+            wl,
+            &mut rng,
+            None,
+            false,
+            &mut tally,
+            &mut occluders,
+            (x, y, 0),
+        );
         corners.push((xyz.map_or([0.0; 3], |c| c.map(|v| v as f32)), sample.first.is_some()));
     }
     (corners, tally)
@@ -539,10 +564,11 @@ pub fn row_costs(scene: &Scene, settings: &RenderSettings) -> Vec<u64> {
         .into_par_iter()
         .map(|y| {
             let mut tally = Tally::default();
+            let mut occluders = Occluders::default();
             let mut sample = spec.empty_sample();
             for x in 0..settings.width {
                 for s in 0..settings.spp {
-                    at_lane_width!(integrator.lanes(), N => maker.sample::<N>(x, y, s, &mut tally, &mut sample));
+                    at_lane_width!(integrator.lanes(), N => maker.sample::<N>(x, y, s, &mut tally, &mut occluders, &mut sample));
                 }
             }
             let c = tally.counts;

@@ -560,3 +560,117 @@ fn sphere_leaves_give_the_spheres_own_hits_to_the_bit() {
         );
     }
 }
+
+/// The shadow cache (`Accel::shadow_hinted`, `Occluders` in src/integrator): a walk
+/// that tests a hinted primitive first must answer as the walk alone does, for any
+/// hint, since the image may not depend on what a row traced before. On a rough
+/// heightfield of triangles that share every edge, with spheres and open cones
+/// above it, at scales from 1e-6 to 1e9: shadow rays aimed at the mesh's own
+/// vertices (where the watertight test picks one of six triangles), at random
+/// points and from spawned hit points, each walked with no hint, with the blocker
+/// its own walk reported, with the previous ray's blocker (a neighbour, as in a
+/// render), with a random primitive and with the primitive it leaves. Every answer
+/// is the plain walk's; a blocked ray always names a blocker, a clear one none; and
+/// a ray hinted with its own blocker is settled by that one test, with no node
+/// visited.
+#[test]
+fn hinted_shadow_walks_answer_as_the_walk_alone() {
+    use snell::geometry::{Cone, NO_PRIM, spawn_origin};
+    let mut rng = SampleRng::new(31, 0, 0);
+    let stop = |_: u32, _: snell::geometry::Cross| Crossing::Stop;
+    for scale in [1e-6, 1e-2, 1.0, 1e4, 1e9] {
+        let mut g = Geometry::default();
+        let n = 24;
+        let h: Vec<f64> = (0..n * n).map(|_| rng.uniform() as f64 * 0.3).collect();
+        let vertex = |i: usize, j: usize| {
+            (DVec3::new(i as f64 / (n - 1) as f64, j as f64 / (n - 1) as f64, h[j * n + i]) * scale).as_vec3a()
+        };
+        for j in 0..n - 1 {
+            for i in 0..n - 1 {
+                let (a, b, c, d) = (vertex(i, j), vertex(i + 1, j), vertex(i + 1, j + 1), vertex(i, j + 1));
+                let m = g.prims.len() as u32;
+                g.add_triangle([a, b, c], m, None).unwrap();
+                g.add_triangle([a, c, d], m + 1, None).unwrap();
+            }
+        }
+        let triangles = g.prims.len();
+        for k in 0..60u32 {
+            let c = point(&mut rng, scale, DVec3::new(0.0, 0.0, 0.4 * scale)).as_vec3a();
+            let r = (scale * 0.04 * (0.5 + rng.uniform() as f64)) as f32;
+            let m = g.prims.len() as u32;
+            if k % 2 == 0 {
+                g.prims
+                    .push(Primitive::Sphere(Sphere::new(c, r, m, &Transform::IDENTITY)));
+            } else {
+                let apex = c + (direction(&mut rng) * scale * 0.3).as_vec3a();
+                if let Some(cone) = Cone::new(c, r, apex, r * 0.5, false, m) {
+                    g.prims.push(Primitive::Cone(Box::new(cone)));
+                }
+            }
+        }
+        let count = g.prims.len() as u32;
+        let accel = Accel::build(g);
+        let (mut blocked, mut clear, mut previous) = (0, 0, NO_PRIM);
+        for k in 0..6000 {
+            let light = point(&mut rng, scale * 1.6, DVec3::new(-0.3, -0.3, 0.5) * scale).as_vec3a();
+            // The target: a vertex of the mesh, a random point, or a spawned ray's
+            // origin on whatever the ray from the light hits first.
+            let (o, from) = match k % 3 {
+                0 => (vertex(k % n, (k / n) % n), NO_PRIM),
+                1 => (point(&mut rng, scale, DVec3::ZERO).as_vec3a(), NO_PRIM),
+                _ => {
+                    let down = Ray::new(
+                        light,
+                        (point(&mut rng, scale, DVec3::ZERO).as_vec3a() - light).normalize(),
+                    );
+                    let Some(hit) = accel.closest_hit(&down, f32::INFINITY) else {
+                        continue;
+                    };
+                    let ng = if down.d.dot(hit.ng) < 0.0 { hit.ng } else { -hit.ng };
+                    (spawn_origin(hit.p, hit.p_error, ng, -down.d), hit.leaving(-down.d))
+                }
+            };
+            // From the light towards the target, or from the target to the light.
+            let (start, end) = if k % 2 == 0 { (light, o) } else { (o, light) };
+            let (start, end, from) = if from == NO_PRIM {
+                (start, end, NO_PRIM)
+            } else {
+                (o, light, from)
+            };
+            let (dir, length) = ((end - start).normalize(), (end - start).length());
+            if length <= 0.0 {
+                continue;
+            }
+            let ray = Ray::new(start, dir);
+            let tmax = length * 1.000_001;
+            let plain = accel.shadow_from(&ray, tmax, from, &mut Default::default(), stop);
+            let mut own = NO_PRIM;
+            let walked = accel.shadow_hinted(&ray, tmax, from, &mut own, &mut Default::default(), stop);
+            assert_eq!(walked, plain, "scale {scale}, ray {k}: no hint");
+            assert_eq!(own == NO_PRIM, plain, "scale {scale}, ray {k}: blocker {own}");
+            let random = rng.uniform() as f64 * count as f64;
+            for hint in [own, previous, random as u32, from] {
+                let (mut got, mut counts) = (hint, snell::integrator::RayCounts::default());
+                let answer = accel.shadow_hinted(&ray, tmax, from, &mut got, &mut counts, stop);
+                assert_eq!(
+                    answer, plain,
+                    "scale {scale}, ray {k}: hint {hint} ({triangles} triangles)"
+                );
+                assert_eq!(got == NO_PRIM, plain, "scale {scale}, ray {k}: hint {hint} gave {got}");
+                if hint == own && own != NO_PRIM && hint != from {
+                    assert_eq!((counts.node_visits, got), (0, own), "scale {scale}, ray {k}: walked");
+                }
+            }
+            if plain {
+                clear += 1;
+            } else {
+                blocked += 1;
+                previous = own;
+            }
+        }
+        assert!(
+            blocked > 1000 && clear > 1000,
+            "scale {scale}: {blocked} blocked, {clear} clear"
+        );
+    }
+}

@@ -21,7 +21,14 @@ fn sample_at<const N: usize>(int: &Integrator, x: f32, y: f32, scene: &Scene, ke
     let mut rng = SampleRng::new(3, key, 0);
     let wl = int.wavelengths().sample(rng.uniform());
     let mut counts = RayCounts::default();
-    let s = int.pixel_sample_in::<N>(&camera.ray(x, y), wl, &mut rng, None, &mut counts);
+    let s = int.pixel_sample_in::<N>(
+        &camera.ray(x, y),
+        wl,
+        &mut rng,
+        None,
+        &mut counts,
+        &mut Default::default(),
+    );
     let bits = |v: [f64; 3]| v.map(f64::to_bits);
     (
         s.l.0[..wl.n].iter().map(|v| v.to_bits()).collect(),

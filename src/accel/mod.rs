@@ -337,13 +337,37 @@ impl Accel {
         tmax: f32,
         from: u32,
         counts: &mut RayCounts,
+        visit: impl FnMut(u32, Cross) -> Crossing,
+    ) -> bool {
+        let mut no_hint = NO_PRIM;
+        self.shadow_hinted(ray, tmax, from, &mut no_hint, counts, visit)
+    }
+
+    /// [`Accel::shadow_from`] that tests the primitive `hint` first, unless it is
+    /// [`NO_PRIM`] or `from`. When `visit` stops at one of its crossings, no walk
+    /// follows. On return `hint` is the primitive at whose crossing `visit`
+    /// stopped, or [`NO_PRIM`] when the ray reached `tmax`.
+    ///
+    /// This is the shadow cache of `crate::integrator::Occluders`: the last
+    /// primitive that blocked a light is likely to block the next point's too. The
+    /// caller hints only a primitive whose every crossing stops `visit` (an opaque
+    /// one), so the answer is the walk's own: a primitive's test gives the crossings
+    /// that the leaf tests give it, to the bit (tests/kernel.rs).
+    #[inline]
+    pub fn shadow_hinted(
+        &self,
+        ray: &Ray,
+        tmax: f32,
+        from: u32,
+        hint: &mut u32,
+        counts: &mut RayCounts,
         mut visit: impl FnMut(u32, Cross) -> Crossing,
     ) -> bool {
         let mut each = |m: u32, c: Cross| match visit(m, c) {
             Crossing::Continue => ControlFlow::Continue(()),
             Crossing::Stop => ControlFlow::Break(()),
         };
-        shadow(self, ray, tmax, from, counts, &mut each)
+        shadow(self, ray, tmax, from, hint, counts, &mut each)
     }
 
     /// The closest-hit walk: every primitive whose box the ray enters before `tmax`,
@@ -558,17 +582,34 @@ fn shadow(
     ray: &Ray,
     tmax: f32,
     from: u32,
+    hint: &mut u32,
     counts: &mut RayCounts,
     each: &mut dyn FnMut(u32, Cross) -> ControlFlow<()>,
 ) -> bool {
     let r = TestRay::new(ray);
     let mut inner = RayCounts::default();
-    let walked = accel.walk_any(&r, tmax, counts, |id, decided| match decided {
-        _ if id as u32 == from => ControlFlow::Continue(()),
-        Some((material, cross)) => each(material, cross),
-        None => accel.prims[id].crossings(&r, tmax, &accel.attributes, &mut inner, each),
+    let hinted = accel.prims.get(*hint as usize).filter(|_| *hint != from);
+    let stopped = hinted.is_some_and(|p| {
+        counts.prim_tests += 1;
+        p.crossings(&r, tmax, &accel.attributes, &mut inner, each).is_break()
     });
+    let reached = !stopped && {
+        let mut blocker = NO_PRIM;
+        let walked = accel.walk_any(&r, tmax, counts, |id, decided| {
+            let flow = match decided {
+                _ if id as u32 == from => ControlFlow::Continue(()),
+                Some((material, cross)) => each(material, cross),
+                None => accel.prims[id].crossings(&r, tmax, &accel.attributes, &mut inner, each),
+            };
+            if flow.is_break() {
+                blocker = id as u32;
+            }
+            flow
+        });
+        *hint = blocker;
+        walked.is_continue()
+    };
     counts.node_visits += inner.node_visits;
     counts.prim_tests += inner.prim_tests;
-    walked.is_continue()
+    reached
 }

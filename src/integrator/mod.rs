@@ -13,7 +13,7 @@
 //!   cutoff by K_S (or K_T)" rule, written as a product.
 //! - S_L multiplies the K_T of every surface a shadow ray crosses; an opaque one ends it.
 
-use crate::geometry::{Cross, Ray, SurfaceHit, spawn_origin};
+use crate::geometry::{Cross, NO_PRIM, Ray, SurfaceHit, spawn_origin};
 use crate::media::Media;
 use crate::optics::reflect;
 use crate::options::Dispersion;
@@ -31,6 +31,9 @@ use glam::Vec3A;
 use std::f32::consts::PI;
 
 mod dielectric;
+mod occluders;
+
+pub use occluders::Occluders;
 
 /// Shadow rays stop this fraction short of a point light, so the light's own
 /// position is never counted as a blocker.
@@ -49,6 +52,8 @@ pub struct Cx<'c> {
     pub wl: &'c Wavelengths,
     pub counts: &'c mut RayCounts,
     pub rng: &'c mut SampleRng,
+    /// The shadow cache of the row being traced.
+    pub occluders: &'c mut Occluders,
     /// Where this sample sits among its pixel's, for light samples stratified over
     /// the whole pixel.
     pub pixel: Option<PixelSample>,
@@ -446,12 +451,14 @@ impl<'a> Integrator<'a> {
         pixel: Option<PixelSample>,
         counts: &mut RayCounts,
     ) -> CameraSample {
-        self.pixel_sample_in::<MAX_WAVELENGTHS>(ray, wl, rng, pixel, counts)
+        self.pixel_sample_in::<MAX_WAVELENGTHS>(ray, wl, rng, pixel, counts, &mut Occluders::default())
     }
 
-    /// [`Integrator::pixel_sample`] with spectra `N` lanes wide. Any width that holds
-    /// the packet gives the same radiance on its lanes, to the bit; renders use
-    /// [`Integrator::lanes`], the narrowest.
+    /// [`Integrator::pixel_sample`] with spectra `N` lanes wide, and the shadow cache
+    /// of the samples traced before it in its row. Any width that holds the packet
+    /// gives the same radiance on its lanes, to the bit; renders use
+    /// [`Integrator::lanes`], the narrowest. The cache changes only the work done,
+    /// never the radiance.
     pub fn pixel_sample_in<const N: usize>(
         &self,
         ray: &Ray,
@@ -459,8 +466,15 @@ impl<'a> Integrator<'a> {
         rng: &mut SampleRng,
         pixel: Option<PixelSample>,
         counts: &mut RayCounts,
+        occluders: &mut Occluders,
     ) -> CameraSample<N> {
-        let cx = &mut Cx { wl, counts, rng, pixel };
+        let cx = &mut Cx {
+            wl,
+            counts,
+            rng,
+            occluders,
+            pixel,
+        };
         cx.counts.camera += 1;
         let beta = wl.ones::<N>();
         match self.scene.accel.closest_hit_counted(ray, f32::INFINITY, cx.counts) {
@@ -670,6 +684,7 @@ impl<'a> Integrator<'a> {
                 Direct::Light(c) => *l += c * scale,
             };
             for (light_index, (light, tables)) in self.scene.lights.iter().zip(&self.lights).enumerate() {
+                let occluder = Occluders::slot(light_index, depth);
                 if light.is_area() {
                     let n = self.light_samples;
                     // At the camera's hit, strata over the whole pixel (see PixelSample).
@@ -688,14 +703,18 @@ impl<'a> Integrator<'a> {
                         let u2 = ((cell / nx) as f32 + cx.rng.uniform()) / ny as f32;
                         if let Some(inc) = light.sample_incident(hit.p, u1.min(ONE_BELOW), u2.min(ONE_BELOW)) {
                             add(
-                                self.direct(&at, m, mt, &mut refl, tables, &inc, beta, cx),
+                                self.direct(&at, m, mt, &mut refl, tables, &inc, beta, occluder, cx),
                                 &mut l,
                                 inv_n,
                             );
                         }
                     }
                 } else if let Some(inc) = light.incident(hit.p) {
-                    add(self.direct(&at, m, mt, &mut refl, tables, &inc, beta, cx), &mut l, 1.0);
+                    add(
+                        self.direct(&at, m, mt, &mut refl, tables, &inc, beta, occluder, cx),
+                        &mut l,
+                        1.0,
+                    );
                 }
             }
             for (group, &(wd, ws)) in weights.iter().enumerate() {
@@ -757,6 +776,7 @@ impl<'a> Integrator<'a> {
         light: &LightTables,
         inc: &Incident,
         beta: &SampledSpectrum<N>,
+        occluder: usize,
         cx: &mut Cx,
     ) -> Direct<N> {
         let wl = cx.wl;
@@ -792,7 +812,7 @@ impl<'a> Integrator<'a> {
         if kd == 0.0 && ks == 0.0 {
             return Direct::Dark;
         }
-        let s_l = match self.shadow(at, inc, beta, cx) {
+        let s_l = match self.shadow(at, inc, beta, occluder, cx) {
             Transmittance::Blocked => return Direct::Dark,
             Transmittance::Clear => None,
             Transmittance::Partial(s) => Some(s),
@@ -829,11 +849,14 @@ impl<'a> Integrator<'a> {
 
     /// S_L: the product of K_T over every surface between the point and the light,
     /// times the Beer–Lambert transmittance of each absorbing medium along the way.
+    /// The opaque primitive that blocked this light's last shadow ray at this depth
+    /// (`occluder`, the slot in [`Occluders`]) is tested first.
     fn shadow<const N: usize>(
         &self,
         at: &Local<N>,
         inc: &Incident,
         beta: &SampledSpectrum<N>,
+        occluder: usize,
         cx: &mut Cx,
     ) -> Transmittance<N> {
         let wl = cx.wl;
@@ -850,14 +873,20 @@ impl<'a> Integrator<'a> {
         let (materials, tables) = (&self.scene.materials, &self.materials);
         // Crossings of absorbing materials, to measure the path inside each.
         let mut absorbing: Vec<(u32, Cross)> = Vec::new();
-        let reached = self.scene.accel.shadow_from(
+        // Whether the walk stopped at an opaque surface: only such a blocker is kept
+        // as a hint, since its test stops a walk the way the walk itself would.
+        let mut opaque = false;
+        let mut blocker = cx.occluders.hint(occluder);
+        let reached = self.scene.accel.shadow_hinted(
             &Ray::new(origin, inc.wi),
             tmax,
             at.hit.leaving(inc.wi),
+            &mut blocker,
             cx.counts,
             |mat, c| {
                 let m = &materials[mat as usize];
                 if m.is_opaque() {
+                    opaque = true;
                     return crate::accel::Crossing::Stop;
                 }
                 let t = &tables[mat as usize];
@@ -873,6 +902,7 @@ impl<'a> Integrator<'a> {
                 }
             },
         );
+        cx.occluders.set(occluder, if opaque { blocker } else { NO_PRIM });
         if !reached {
             return Transmittance::Blocked;
         }

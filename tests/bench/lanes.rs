@@ -73,7 +73,7 @@ fn shade_pass<const N: usize>(scene: &Scene, int: &Integrator) -> (f64, [f64; 3]
             let mut rng = SampleRng::new(0, (y * W + x) as u64, 0);
             let wl = int.wavelengths().sample(rng.uniform());
             let ray = camera.ray(x as f32 + 0.5, y as f32 + 0.5);
-            let s = int.pixel_sample_in::<N>(&ray, wl, &mut rng, None, &mut counts);
+            let s = int.pixel_sample_in::<N>(&ray, wl, &mut rng, None, &mut counts, &mut Default::default());
             let xyz = wl.to_xyz(&s.l);
             for c in 0..3 {
                 sum[c] += xyz[c];
