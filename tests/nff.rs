@@ -830,3 +830,68 @@ fn an_spd_render_stopped_at_any_point_returns_nothing() {
     // Never stopped, it renders.
     assert!(snell::render::render_until(&scene, &settings, &|| {}, &|| false).is_some());
 }
+
+/// The shadow cache (src/integrator/occluders.rs) changes the work, never the light.
+/// On the SPD lattice at size 3 (six lights; most of its shadow rays are blocked)
+/// and rings at size 2, every camera sample of a 96 × 96 grid traced row by row with
+/// the row's cache gives the radiance bits of the same sample traced with a fresh,
+/// empty cache, while the cache saves node visits; and the renders on one and two
+/// threads give the same film bits and the same ray, node and test counts (each row
+/// starts with an empty cache, whichever thread traces it).
+#[test]
+fn the_shadow_cache_changes_the_work_not_the_image() {
+    use snell::integrator::{Integrator, Occluders, RayCounts};
+    use snell::sampler::SampleRng;
+    use snell::spectrum::MAX_WAVELENGTHS;
+    for (generator, size) in [
+        (snell::generate::Generator::Lattice, 3),
+        (snell::generate::Generator::Rings, 2),
+    ] {
+        let scene = nff(&generator.nff(size)).unwrap();
+        let settings = spd_settings(&scene, 96);
+        let int = Integrator::new(&scene, &settings);
+        let camera = scene.camera.with_resolution(96, 96);
+        let (mut cached, mut fresh) = (RayCounts::default(), RayCounts::default());
+        let mut lit = 0;
+        for y in 0..96 {
+            let mut occluders = Occluders::default();
+            for x in 0..96 {
+                let ray = camera.ray(x as f32, y as f32);
+                let key = (y * 96 + x) as u64;
+                let trace = |occluders: &mut Occluders, counts: &mut RayCounts| {
+                    let mut rng = SampleRng::new(5, key, 0);
+                    let wl = int.wavelengths().sample(rng.uniform());
+                    let s = int.pixel_sample_in::<MAX_WAVELENGTHS>(&ray, wl, &mut rng, None, counts, occluders);
+                    s.l.0[..wl.n].iter().map(|v| v.to_bits()).collect::<Vec<u32>>()
+                };
+                let with = trace(&mut occluders, &mut cached);
+                let without = trace(&mut Occluders::default(), &mut fresh);
+                assert_eq!(with, without, "{generator:?}: sample ({x}, {y})");
+                lit += usize::from(with.iter().any(|&b| b != 0));
+            }
+        }
+        assert_eq!(
+            (cached.shadow, cached.camera_hits),
+            (fresh.shadow, fresh.camera_hits),
+            "{generator:?}"
+        );
+        assert!(
+            lit > 2000 && cached.shadow > 10_000,
+            "{generator:?}: {lit} lit, {cached:?}"
+        );
+        assert!(
+            (cached.node_visits as f64) < 0.95 * fresh.node_visits as f64,
+            "{generator:?}: {} node visits with the cache, {} without",
+            cached.node_visits,
+            fresh.node_visits
+        );
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| render(&scene, &settings, &|| {}))
+        };
+        let (one, two) = (on(1), on(2));
+        assert_eq!(one.counts, two.counts, "{generator:?}: counts on 1 and 2 threads");
+        let bits = |r: &snell::render::Rendered| r.film.xyz.iter().flatten().map(|v| v.to_bits()).collect::<Vec<u64>>();
+        assert_eq!(bits(&one), bits(&two), "{generator:?}: film on 1 and 2 threads");
+    }
+}
