@@ -895,3 +895,31 @@ fn the_shadow_cache_changes_the_work_not_the_image() {
         assert_eq!(bits(&one), bits(&two), "{generator:?}: film on 1 and 2 threads");
     }
 }
+
+/// Repeated `f` lines (the SPD's lattice writes one before each primitive) give
+/// materials of their own, named by their line, whose spectra are the first such
+/// line's, shared rather than upsampled from RGB again; a line that differs in any
+/// field gets spectra of its own.
+#[test]
+fn repeated_nff_surfaces_share_their_spectra() {
+    use snell::spectrum::Spectrum;
+    let text = "v\nfrom 0 -10 0\nat 0 0 0\nup 0 0 1\nangle 40\nhither 1\nresolution 8 8\n\
+                l 0 -10 0\n\
+                f 0.9 0.1 0.1 0.8 0 1 0 1\ns 0 0 0 1\n\
+                f 0.9 0.1 0.1 0.8 0 1 0 1\ns 3 0 0 1\n\
+                f 0.9 0.1 0.1 0.7 0 1 0 1\ns -3 0 0 1\n\
+                f 0.9 0.1 0.2 0.8 0 1 0 1\ns 0 0 3 1\n";
+    let scene = nff(text).unwrap();
+    let m = &scene.materials;
+    assert_eq!(m.len(), 4);
+    let names: Vec<&str> = m.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, ["surface0", "surface1", "surface2", "surface3"]);
+    let table = |i: usize| match &m[i].diffuse {
+        Spectrum::Dense(t) => t.clone(),
+        other => panic!("surface{i}: a coloured diffuse should be dense, got {other:?}"),
+    };
+    assert!(std::sync::Arc::ptr_eq(&table(0), &table(1)));
+    assert_eq!(m[0].diffuse, m[1].diffuse);
+    assert_ne!(m[0].diffuse, m[2].diffuse, "kd 0.8 and 0.7");
+    assert_ne!(m[0].diffuse, m[3].diffuse, "blue 0.1 and 0.2");
+}

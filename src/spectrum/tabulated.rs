@@ -106,6 +106,28 @@ pub struct Tables<'s> {
     sampler: &'s WavelengthSampler,
     /// The tables built so far, by a hash of their two spectra's bits.
     built: HashMap<u64, Vec<Tabulated>>,
+    /// The same tables by the identity of their two spectra: a constant's bits, or
+    /// the address of a dense one's shared table. Materials that share their
+    /// spectra (an NFF file's repeated `f` lines; lattice has 8,282 of four kinds)
+    /// then find their tables without hashing 471 values each. An address stays
+    /// unique while the table in `built` holds its spectrum.
+    shared: HashMap<(SpectrumId, SpectrumId), Tabulated>,
+}
+
+/// A spectrum's identity: a constant's bits, or a dense table's address.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum SpectrumId {
+    Constant(u32),
+    Dense(usize),
+}
+
+impl SpectrumId {
+    fn of(s: &Spectrum) -> SpectrumId {
+        match s {
+            Spectrum::Constant(c) => SpectrumId::Constant(c.to_bits()),
+            Spectrum::Dense(t) => SpectrumId::Dense(Arc::as_ptr(t) as usize),
+        }
+    }
 }
 
 /// A hash of a spectrum's bits.
@@ -114,7 +136,8 @@ fn hash_spectrum(s: &Spectrum, h: &mut DefaultHasher) {
         Spectrum::Constant(c) => (0u8, c.to_bits()).hash(h),
         Spectrum::Dense(t) => {
             1u8.hash(h);
-            t.values.iter().for_each(|v| v.to_bits().hash(h));
+            // One write of all the bytes: a write per value cost 20 instructions each.
+            h.write(bytemuck::cast_slice(&t.values));
         }
     }
 }
@@ -124,11 +147,23 @@ impl<'s> Tables<'s> {
         Tables {
             sampler,
             built: HashMap::new(),
+            shared: HashMap::new(),
         }
     }
 
     /// [`Tabulated::product`], shared with any earlier one of the same spectra.
     pub fn product(&mut self, a: &Spectrum, b: &Spectrum) -> Tabulated {
+        let id = (SpectrumId::of(a), SpectrumId::of(b));
+        if let Some(t) = self.shared.get(&id) {
+            return t.clone();
+        }
+        let t = self.product_by_value(a, b);
+        self.shared.insert(id, t.clone());
+        t
+    }
+
+    /// [`Tables::product`] found by the spectra's values.
+    fn product_by_value(&mut self, a: &Spectrum, b: &Spectrum) -> Tabulated {
         let mut h = DefaultHasher::new();
         hash_spectrum(a, &mut h);
         hash_spectrum(b, &mut h);
@@ -222,6 +257,13 @@ mod tests {
         // A product is keyed by both factors.
         let p = tables.product(&a, &b);
         assert!(!Arc::ptr_eq(&p.table, &x.table) && !Arc::ptr_eq(&p.table, &z.table));
+        // Found again by the identity of the spectra (a shared dense table, a
+        // constant's bits) and by their values, in either order of asking.
+        assert!(Arc::ptr_eq(&tables.product(&a.clone(), &b.clone()).table, &p.table));
+        assert!(Arc::ptr_eq(&tables.product(&a_again, &ramp(0.8)).table, &p.table));
+        let (one, half) = (Spectrum::Constant(1.0), Spectrum::Constant(0.5));
+        assert!(Arc::ptr_eq(&tables.product(&a, &one).table, &x.table));
+        assert!(!Arc::ptr_eq(&tables.product(&a, &half).table, &x.table));
         for wl in sampler.packets() {
             assert_eq!(x.get::<32>(wl).0, a.sample(wl).0);
             assert_eq!(z.get::<32>(wl).0, b.sample(wl).0);

@@ -7,6 +7,7 @@ use crate::ior::Ior;
 use crate::scene::{Falloff, Light, LightShape, Material, Scene, SceneError, SceneParts};
 use crate::spectrum::{Spectrum, rgb_illuminant, rgb_reflectance};
 use glam::Vec3A;
+use std::collections::HashMap;
 use std::path::Path;
 
 /// The scene snell renders from an NFF file.
@@ -28,13 +29,20 @@ pub(super) fn lower(nff: Nff, path: &Path) -> Result<Scene, SceneError> {
     } else {
         rgb_illuminant([1.0; 3]).scaled(level)
     };
+    // A surface repeated (the SPD's lattice writes an `f` line before each of its
+    // 8,281 primitives, of four kinds) reuses the first one's spectra: the same
+    // values, shared, and upsampled from RGB once.
+    let mut seen: HashMap<[u32; 8], Material> = HashMap::new();
     let materials = nff
         .surfaces
         .iter()
         .enumerate()
-        .map(|(i, s)| Material {
-            name: format!("surface{i}"),
-            ..material(s)
+        .map(|(i, s)| {
+            let key = [s.rgb[0], s.rgb[1], s.rgb[2], s.kd, s.ks, s.shine, s.t, s.ior].map(f32::to_bits);
+            Material {
+                name: format!("surface{i}"),
+                ..seen.entry(key).or_insert_with(|| material(s)).clone()
+            }
         })
         .collect();
     let background = if nff.background == [0.0; 3] {
