@@ -188,6 +188,9 @@ def main():
             row["rays"] = sn[0]["rays"]
             row["mrays"] = row["rays"] / row["snell_trace"] / 1e6
             row["speedup"] = statistics.median(one) / row["snell_trace"]
+            # The same two ways as the trace ratio: within each round, and fastest runs.
+            row["speedup_rounds"] = statistics.median(o / s["trace"] for o, s in zip(one, sn))
+            row["speedup_best"] = min(one) / min(s["trace"] for s in sn)
             row["snell_stats"] = sn[0]["stats"]
             row["pov_counts"] = pv[0]
             rows.append(row)
@@ -246,13 +249,18 @@ def main():
         "",
         "## Two threads against one",
         "",
-        "snell's trace on one thread over its trace on two, median of the same runs:",
+        "snell's trace on one thread over its trace on two, from the same runs: the ratio "
+        "of the medians, the median of the ratios within each round (the two-thread run "
+        "and the one-thread run of a round are two runs apart), and the ratio of the "
+        "fastest runs. The goal is 1.85× or more.",
         "",
-        "| scene | speed-up |",
-        "|---|---:|",
+        "| scene | speed-up | rounds | best |",
+        "|---|---:|---:|---:|",
     ]
     for r in rows:
-        lines.append(f"| {r['scene']} | {r['speedup']:.2f}× |")
+        lines.append(
+            f"| {r['scene']} | {r['speedup']:.2f}× | {r['speedup_rounds']:.2f}× | {r['speedup_best']:.2f}× |"
+        )
     lines += [
         "",
         "## Ray counts",
