@@ -717,7 +717,7 @@ impl<'a> Integrator<'a> {
                     );
                 }
             }
-            for (group, &(wd, ws)) in weights.iter().enumerate() {
+            for (group, &(wd, ws)) in weights[..self.light_groups.len()].iter().enumerate() {
                 let Some(refl) = refl.as_ref().filter(|_| wd != 0.0 || ws != 0.0) else {
                     continue;
                 };
