@@ -380,6 +380,7 @@ impl Accel {
         ray: &TestRay,
         entry: &Entry,
         mut tmax: f32,
+        from: u32,
         counts: &mut RayCounts,
         mut visit: impl FnMut(usize, Found<'a>, &mut f32),
     ) {
@@ -397,6 +398,7 @@ impl Accel {
                     root,
                     &entry.ray,
                     &ray.woop,
+                    from.wrapping_sub(part.first as u32),
                     &mut tmax,
                     (&mut nodes, &mut tests),
                     |id, hit, tmax| visit(part.first + id, hit, tmax),
@@ -428,6 +430,7 @@ impl Accel {
         &self,
         ray: &TestRay,
         tmax: f32,
+        from: u32,
         counts: &mut RayCounts,
         mut visit: impl FnMut(usize, Option<(u32, Cross)>) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
@@ -435,9 +438,12 @@ impl Accel {
         let (mut nodes, mut tests) = (0u64, 0u64);
         let mut flow = ControlFlow::Continue(());
         for part in &self.parts {
-            flow = part.bvh.any(&nray, &ray.woop, tmax, (&mut nodes, &mut tests), |id, c| {
-                visit(part.first + id, c)
-            });
+            let skip = from.wrapping_sub(part.first as u32);
+            flow = part
+                .bvh
+                .any(&nray, &ray.woop, skip, tmax, (&mut nodes, &mut tests), |id, c| {
+                    visit(part.first + id, c)
+                });
             if flow.is_break() {
                 break;
             }
@@ -551,7 +557,7 @@ fn nearest<'a>(
 ) -> Option<(usize, Hit, Option<Decided<'a>>)> {
     let mut best: Option<(usize, Hit, Option<Decided<'a>>)> = None;
     let mut inner = RayCounts::default();
-    accel.walk_closest(r, entry, tmax, counts, |id, found, tmax| {
+    accel.walk_closest(r, entry, tmax, from, counts, |id, found, tmax| {
         if id as u32 == from {
             return;
         }
@@ -595,7 +601,7 @@ fn shadow(
     });
     let reached = !stopped && {
         let mut blocker = NO_PRIM;
-        let walked = accel.walk_any(&r, tmax, counts, |id, decided| {
+        let walked = accel.walk_any(&r, tmax, from, counts, |id, decided| {
             let flow = match decided {
                 _ if id as u32 == from => ControlFlow::Continue(()),
                 Some((material, cross)) => each(material, cross),

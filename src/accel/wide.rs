@@ -135,12 +135,13 @@ impl SphereLeaf {
         }
     }
 
-    /// For each sphere with a real root along `r`: its primitive, both roots, and
-    /// whether its entry is seen (not an inside-only sphere).
+    /// For each sphere of the lanes in `keep` with a real root along `r`: its
+    /// primitive, both roots, and whether its entry is seen (not an inside-only
+    /// sphere).
     #[inline(always)]
-    fn real_roots(&self, r: &WoopRay) -> impl Iterator<Item = (usize, f32, f32, bool)> + '_ {
+    fn real_roots(&self, r: &WoopRay, keep: u32) -> impl Iterator<Item = (usize, f32, f32, bool)> + '_ {
         let roots = self.roots(r.o, r.d);
-        let mut lanes = roots.real;
+        let mut lanes = roots.real & keep;
         std::iter::from_fn(move || {
             if lanes == 0 {
                 return None;
@@ -207,7 +208,7 @@ impl TriangleLeaf {
     /// distance beyond its error bound) come with that hit's distance and
     /// barycentrics, the same bits as the scalar test's.
     #[inline(always)]
-    fn test(&self, r: &WoopRay, tmax: f32) -> LeafTest {
+    fn test(&self, r: &WoopRay, tmax: f32, keep: u32) -> LeafTest {
         let [kx, ky, kz] = r.k;
         let (sx, sy, sz) = (Vec4::splat(r.s[0]), Vec4::splat(r.s[1]), Vec4::splat(r.s[2]));
         let o = r.o.to_array();
@@ -228,7 +229,8 @@ impl TriangleLeaf {
         let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
         let beside = (negative & positive) & !any_zero;
         let mut rejected = beside.bitmask();
-        let open = !rejected & self.used;
+        let used = self.used & keep;
+        let open = !rejected & used;
         if open == 0 {
             return LeafTest::default();
         }
@@ -255,7 +257,7 @@ impl TriangleLeaf {
         let exact = finite & det.cmpne(zero) & !any_zero;
         let decided = (beyond | behind) & exact;
         rejected |= decided.bitmask();
-        let open = !rejected & self.used;
+        let open = !rejected & used;
         let hit = t.cmpgt(delta_t) & t_scaled.abs().cmpgt(Vec4::splat(1e-30)) & exact;
         LeafTest {
             open,
@@ -441,6 +443,16 @@ impl Drop for Stack {
         let entries = std::mem::take(&mut self.entries);
         STACKS.with(|s| s.set(entries));
     }
+}
+
+/// The lanes of a 4-wide leaf whose first primitive is `first` that a walk skipping
+/// primitive `skip` (an index in leaf order, or any value past the leaves) tests:
+/// all four but `skip`'s, without a branch. The visitor's own check of the skipped
+/// primitive, met at random among the lanes, was mispredicted about once in ten.
+#[inline(always)]
+fn keep_lanes(skip: u32, first: u32) -> u32 {
+    let lane = skip.wrapping_sub(first);
+    !(u32::from(lane < 4) << (lane & 3))
 }
 
 /// Of the two or more children in `first` and the mask `rest`, push all but the
@@ -637,6 +649,7 @@ impl WideBvh {
         entry: Root,
         ray: &NodeRay,
         woop: &WoopRay,
+        skip: u32,
         tmax: &mut f32,
         (nodes, tests): (&mut u64, &mut u64),
         mut visit: impl FnMut(usize, Found<'a>, &mut f32),
@@ -661,7 +674,7 @@ impl WideBvh {
                 let index = (current & INDEX) as usize;
                 for leaf in &self.triangles[index..=index + usize::from(current & PAIR != 0)] {
                     *tests += u64::from(leaf.used.count_ones());
-                    let found = leaf.test(woop, *tmax);
+                    let found = leaf.test(woop, *tmax, keep_lanes(skip, leaf.first));
                     let mut lanes = found.open;
                     while lanes != 0 {
                         let i = lanes.trailing_zeros() as usize;
@@ -687,7 +700,7 @@ impl WideBvh {
             } else if current & SPHERES != 0 {
                 let leaf = &self.spheres[(current & INDEX) as usize];
                 *tests += u64::from(leaf.used.count_ones());
-                for (id, t0, t1, seen) in leaf.real_roots(woop) {
+                for (id, t0, t1, seen) in leaf.real_roots(woop, keep_lanes(skip, leaf.first)) {
                     // `Sphere::intersect` with the tmax as earlier lanes left it: the
                     // entry when it lies in (0, tmax) and is seen, else the exit.
                     let ok = |t: f32| t > 0.0 && t < *tmax;
@@ -744,6 +757,7 @@ impl WideBvh {
         &self,
         ray: &NodeRay,
         woop: &WoopRay,
+        skip: u32,
         tmax: f32,
         (nodes, tests): (&mut u64, &mut u64),
         mut visit: impl FnMut(usize, Option<(u32, Cross)>) -> ControlFlow<()>,
@@ -758,7 +772,7 @@ impl WideBvh {
                 let index = (current & INDEX) as usize;
                 for leaf in &self.triangles[index..=index + usize::from(current & PAIR != 0)] {
                     *tests += u64::from(leaf.used.count_ones());
-                    let found = leaf.test(woop, tmax);
+                    let found = leaf.test(woop, tmax, keep_lanes(skip, leaf.first));
                     let mut lanes = found.open;
                     while lanes != 0 {
                         let i = lanes.trailing_zeros() as usize;
@@ -778,7 +792,7 @@ impl WideBvh {
             } else if current & SPHERES != 0 {
                 let leaf = &self.spheres[(current & INDEX) as usize];
                 *tests += u64::from(leaf.used.count_ones());
-                for (id, t0, t1, seen) in leaf.real_roots(woop) {
+                for (id, t0, t1, seen) in leaf.real_roots(woop, keep_lanes(skip, leaf.first)) {
                     // `Sphere::crossings`: where it enters (if seen), then where it
                     // leaves, each in (0, tmax).
                     let ok = |t: f32| t > 0.0 && t < tmax;
