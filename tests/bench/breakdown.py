@@ -31,6 +31,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from povray import machine  # the same machine line as docs/povray.md
+
 ROOT = Path(__file__).resolve().parents[2]
 SCENES = ["balls", "mount", "teapot", "tetra", "tree"]
 # SPD databases ../shared does not carry, written by `snell generate` at their
@@ -113,7 +115,7 @@ def main():
         "# Where the trace time goes on the SPD scenes",
         "",
         f"Written by `python3 tests/bench/breakdown.py`, {datetime.date.today().isoformat()}, "
-        f"{os.cpu_count()} cores: one `--spd` render per scene under `perf record -F 10000`, "
+        f"{machine()}: one `--spd` render per scene under `perf record -F 10000`, "
         "the samples of the render's worker threads sorted by function (the script's "
         "docstring lists which). One run per scene, so single figures are good to a few per cent.",
         "",
