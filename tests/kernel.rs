@@ -630,12 +630,12 @@ fn hinted_shadow_walks_answer_as_the_walk_alone() {
                     (spawn_origin(hit.p, hit.p_error, ng, -down.d), hit.leaving(-down.d))
                 }
             };
-            // From the light towards the target, or from the target to the light.
-            let (start, end) = if k % 2 == 0 { (light, o) } else { (o, light) };
-            let (start, end, from) = if from == NO_PRIM {
-                (start, end, NO_PRIM)
+            // From the light towards the target, or from the target to the light
+            // (always, for a spawned ray).
+            let (start, end) = if from == NO_PRIM && k % 2 == 0 {
+                (light, o)
             } else {
-                (o, light, from)
+                (o, light)
             };
             let (dir, length) = ((end - start).normalize(), (end - start).length());
             if length <= 0.0 {

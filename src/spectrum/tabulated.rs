@@ -109,9 +109,11 @@ pub struct Tables<'s> {
     /// The same tables by the identity of their two spectra: a constant's bits, or
     /// the address of a dense one's shared table. Materials that share their
     /// spectra (an NFF file's repeated `f` lines; lattice has 8,282 of four kinds)
-    /// then find their tables without hashing 471 values each. An address stays
-    /// unique while the table in `built` holds its spectrum.
-    shared: HashMap<(SpectrumId, SpectrumId), Tabulated>,
+    /// then find their tables without hashing 471 values each. Each entry holds
+    /// its two spectra, so that no address it is keyed by is freed and reused
+    /// while the map lives (a table found by value holds the first equal
+    /// spectra, not these).
+    shared: HashMap<(SpectrumId, SpectrumId), ([Spectrum; 2], Tabulated)>,
 }
 
 /// A spectrum's identity: a constant's bits, or a dense table's address.
@@ -154,11 +156,11 @@ impl<'s> Tables<'s> {
     /// [`Tabulated::product`], shared with any earlier one of the same spectra.
     pub fn product(&mut self, a: &Spectrum, b: &Spectrum) -> Tabulated {
         let id = (SpectrumId::of(a), SpectrumId::of(b));
-        if let Some(t) = self.shared.get(&id) {
+        if let Some((_, t)) = self.shared.get(&id) {
             return t.clone();
         }
         let t = self.product_by_value(a, b);
-        self.shared.insert(id, t.clone());
+        self.shared.insert(id, ([a.clone(), b.clone()], t.clone()));
         t
     }
 
