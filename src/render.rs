@@ -419,6 +419,11 @@ fn corner_row<const N: usize>(
     // Sized up front: a row collected from an iterator of unknown length grew by
     // reallocation.
     let mut corners = Vec::with_capacity(cw as usize);
+    // Whether the last corner saw the background: then this one likely does too,
+    // and one box test may tell so (Integrator::background_seen), the same XYZ
+    // and counts as the full trace. Not tried after a hit, where it would be a
+    // second test of the ray that mostly fails.
+    let mut missed = false;
     for x in 0..cw {
         if stop() {
             break;
@@ -427,6 +432,11 @@ fn corner_row<const N: usize>(
         let mut rng = SampleRng::new(settings.seed, corner, 0);
         let wl = integrator.wavelengths().sample(rng.uniform());
         let ray = camera.ray(x as f32, y as f32);
+        if missed && let Some(xyz) = integrator.background_seen::<N>(&ray, wl, &mut tally.counts) {
+            let xyz = tally.finite(&xyz, (x, y, 0)).then_some(xyz);
+            corners.push((xyz.map_or([0.0; 3], |c| c.map(|v| v as f32)), false));
+            continue;
+        }
         let (xyz, sample) = trace_sample::<N>(
             integrator,
             &ray,
@@ -438,7 +448,8 @@ fn corner_row<const N: usize>(
             &mut occluders,
             (x, y, 0),
         );
-        corners.push((xyz.map_or([0.0; 3], |c| c.map(|v| v as f32)), sample.first.is_some()));
+        missed = sample.first.is_none();
+        corners.push((xyz.map_or([0.0; 3], |c| c.map(|v| v as f32)), !missed));
     }
     (corners, tally)
 }

@@ -923,3 +923,125 @@ fn repeated_nff_surfaces_share_their_spectra() {
     assert_ne!(m[0].diffuse, m[2].diffuse, "kd 0.8 and 0.7");
     assert_ne!(m[0].diffuse, m[3].diffuse, "blue 0.1 and 0.2");
 }
+
+/// The SPD corner loop's shortcut for background corners
+/// (`Integrator::background_seen`): a camera ray it says surely misses is one that
+/// the full trace finds hitting nothing, with the same XYZ to the bit and the same
+/// counts; a ray it lets through is counted for nothing. Over jacks (mostly
+/// background) and a scene of spheres, cones and a polygon at scales 1e-6 to 1e9,
+/// with rays on a fine grid and rays aimed a hair inside and outside each sphere's
+/// silhouette and each polygon corner, where a box test is closest to wrong.
+#[test]
+fn a_corner_that_surely_misses_is_what_the_full_trace_sees() {
+    use snell::integrator::{Integrator, Occluders, RayCounts};
+    use snell::sampler::SampleRng;
+    use snell::spectrum::MAX_WAVELENGTHS;
+    let scaled = |s: f64| {
+        format!(
+            "b 0.2 0.3 0.5\nv\nfrom 0 0 {}\nat 0 0 0\nup 0 1 0\nangle 30\nhither {}\nresolution 8 8\n\
+             l {} {} {}\nf 0.8 0.4 0.2 0.6 0.3 10 0 1\n\
+             s {} 0 0 {}\ns {} {} 0 {}\nc 0 {} 0 {} 0 {} 0 {}\n\
+             p 3\n{} {} 0\n{} {} 0\n{} {} {}\n",
+            -8.0 * s,
+            0.001 * s,
+            5.0 * s,
+            5.0 * s,
+            -5.0 * s,
+            -s,
+            0.4 * s,
+            1.1 * s,
+            0.9 * s,
+            0.2 * s,
+            -1.5 * s,
+            0.1 * s,
+            -0.5 * s,
+            0.05 * s,
+            0.6 * s,
+            -1.2 * s,
+            1.6 * s,
+            -1.2 * s,
+            1.2 * s,
+            -0.2 * s,
+            0.3 * s,
+        )
+    };
+    let mut scenes = vec![("jacks".to_string(), snell::generate::Generator::Jacks.nff(1))];
+    for s in [1e-6, 1.0, 1e9] {
+        scenes.push((format!("scale {s:e}"), scaled(s)));
+    }
+    for (name, text) in scenes {
+        let scene = nff(&text).unwrap();
+        let settings = spd_settings(&scene, 8);
+        let int = Integrator::new(&scene, &settings);
+        let camera = scene.camera.with_resolution(160, 160);
+        let mut rays: Vec<Ray> = Vec::new();
+        for y in 0..=160 {
+            for x in 0..=160 {
+                rays.push(camera.ray(x as f32, y as f32));
+            }
+        }
+        // Rays through points a relative 1e-6 inside and outside each sphere's
+        // silhouette, and each vertex of the polygon.
+        let eye = camera.ray(80.0, 80.0).o;
+        let mut aims: Vec<Vec3A> = Vec::new();
+        let numbers = |l: &str| {
+            l.split_whitespace()
+                .skip(1)
+                .map(|w| w.parse::<f32>().unwrap())
+                .collect::<Vec<_>>()
+        };
+        let lines: Vec<&str> = text.lines().collect();
+        for (k, l) in lines.iter().enumerate() {
+            if l.starts_with("s ") {
+                let v = numbers(l);
+                let (c, r) = (Vec3A::new(v[0], v[1], v[2]), v[3]);
+                for k in 0..16 {
+                    let a = k as f32 * std::f32::consts::TAU / 16.0;
+                    for f in [1.0 - 1e-6, 1.0 + 1e-6] {
+                        aims.push(c + Vec3A::new(a.cos(), a.sin(), 0.0) * r * f);
+                    }
+                }
+            } else if l.starts_with("p ") {
+                for v in &lines[k + 1..k + 4] {
+                    let v: Vec<f32> = v.split_whitespace().map(|w| w.parse().unwrap()).collect();
+                    aims.push(Vec3A::new(v[0], v[1], v[2]));
+                }
+            }
+        }
+        assert!(aims.len() >= 64, "{name}: {} aims", aims.len());
+        for a in aims {
+            rays.push(Ray::new(eye, (a - eye).normalize()));
+        }
+        let (mut shortcuts, mut misses) = (0, 0);
+        for (i, ray) in rays.iter().enumerate() {
+            let mut rng = SampleRng::new(3, i as u64, 0);
+            let wl = int.wavelengths().sample(rng.uniform());
+            let mut quick = RayCounts::default();
+            let seen = int.background_seen::<MAX_WAVELENGTHS>(ray, wl, &mut quick);
+            let mut full = RayCounts::default();
+            let s =
+                int.pixel_sample_in::<MAX_WAVELENGTHS>(ray, wl, &mut rng, None, &mut full, &mut Occluders::default());
+            misses += usize::from(s.first.is_none());
+            match seen {
+                Some(xyz) => {
+                    shortcuts += 1;
+                    assert!(s.first.is_none(), "{name}: ray {i} {ray:?} was said to miss but hit");
+                    let traced = int.background_xyz(wl).unwrap_or_else(|| wl.to_xyz(&s.l));
+                    assert_eq!(xyz.map(f64::to_bits), traced.map(f64::to_bits), "{name}: ray {i}");
+                    assert_eq!(quick, full, "{name}: ray {i}: counts");
+                }
+                None => assert_eq!(
+                    quick,
+                    RayCounts::default(),
+                    "{name}: ray {i}: counted though let through"
+                ),
+            }
+        }
+        // Most misses take the shortcut; some rays near the objects do not.
+        assert!(
+            shortcuts > rays.len() / 2 && shortcuts <= misses && misses < rays.len(),
+            "{name}: {shortcuts} shortcuts, {misses} misses of {} rays",
+            rays.len()
+        );
+    }
+}

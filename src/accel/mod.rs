@@ -293,6 +293,27 @@ impl Accel {
         closest_hit(self, ray, tmax, NO_PRIM, counts)
     }
 
+    /// True when `ray` surely meets nothing before `tmax`: the scene is one tree
+    /// and the ray enters none of its root's children (or the scene is empty).
+    /// Then that node visit is counted, as [`Accel::closest_hit_counted`] counts
+    /// it, so the counts are the same; otherwise nothing is. The root test alone, without the closest-hit walk's
+    /// set-up, for a camera that sees much background (jacks sees little else). A
+    /// false answer says nothing: the ray may still hit nothing.
+    #[inline]
+    pub fn surely_misses(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> bool {
+        match &self.parts[..] {
+            [] => true,
+            [part] => match part.bvh.root(&NodeRay::new(ray.o, ray.d), tmax) {
+                None => true,
+                Some((_, mask)) => {
+                    counts.node_visits += u64::from(mask == 0);
+                    mask == 0
+                }
+            },
+            _ => false,
+        }
+    }
+
     /// [`Accel::closest_hit_counted`] for a ray spawned from a surface, `from` being
     /// the primitive it leaves and cannot meet again ([`SurfaceHit::leaving`]: a
     /// triangle, or a sphere the ray leaves outward): that primitive is not tested.

@@ -408,6 +408,29 @@ impl<'a> Integrator<'a> {
             .and_then(|i| self.background_xyz.get(i).copied())
     }
 
+    /// The XYZ that the camera ray `ray` sees in the packet `wl` when it surely
+    /// meets no surface ([`crate::accel::Accel::surely_misses`]), counted as
+    /// [`Integrator::pixel_sample_in`] counts a miss and the same to the bit as the
+    /// XYZ of its radiance there; None when the ray may hit something, which
+    /// nothing is counted for. One box test and a lookup: the SPD's corner rays take
+    /// it after a corner that saw the background.
+    #[inline]
+    pub fn background_seen<const N: usize>(
+        &self,
+        ray: &Ray,
+        wl: &Wavelengths,
+        counts: &mut RayCounts,
+    ) -> Option<[f64; 3]> {
+        if !self.scene.accel.surely_misses(ray, f32::INFINITY, counts) {
+            return None;
+        }
+        counts.camera += 1;
+        Some(
+            self.background_xyz(wl)
+                .unwrap_or_else(|| wl.to_xyz(&self.background.get::<N>(wl))),
+        )
+    }
+
     /// The wavelength packets of this render; camera rays must draw from these for
     /// the tabulated spectra to be used.
     pub fn wavelengths(&self) -> &WavelengthSampler {
