@@ -146,6 +146,12 @@ def main():
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--spd", type=Path, default=ROOT.parent / "shared" / "scenes" / "spd")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "povray.md")
+    ap.add_argument(
+        "--only",
+        nargs="+",
+        choices=SCENES + GENERATED,
+        help="race these scenes alone and print their rows, writing no file",
+    )
     args = ap.parse_args()
     if args.runs < 1:
         sys.exit("error: --runs must be at least 1")
@@ -165,7 +171,7 @@ def main():
         work = Path(tmp)
         for scene in GENERATED:
             subprocess.run([snell, "generate", scene, "-o", str(work / f"{scene}.nff")], check=True)
-        for scene in SCENES + GENERATED:
+        for scene in args.only or SCENES + GENERATED:
             nff = (work if scene in GENERATED else args.spd) / f"{scene}.nff"
             pov = work / f"{scene}.pov"
             subprocess.run([snell, "pov", str(nff), "-o", str(pov)], check=True)
@@ -280,6 +286,8 @@ def main():
             f"| {p['rays']} | {p['shadow']} ({p['shadow_blocked']}) | {p['reflected'] or 0} | {p['refracted'] or 0} |"
         )
     lines.append("")
+    if args.only:
+        return
     args.out.write_text("\n".join(lines))
     print(f"wrote {args.out}", file=sys.stderr)
 
