@@ -225,7 +225,7 @@ impl<'a> SampleMaker<'a> {
 /// One camera ray traced, as both render loops trace it: its XYZ, or None (counted in
 /// `tally`, `at` being pixel and sample) when the radiance is not finite, and the
 /// sample. With a transparent background a ray that misses adds no colour.
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn trace_sample<const N: usize>(
     integrator: &Integrator,
