@@ -40,7 +40,7 @@ fn lay_out<T: FromIterator<f32>>(sampler: &WavelengthSampler, f: impl Fn(&Wavele
 }
 
 /// Packet `index`'s row of a table laid out `lanes` wide, if it is `N` wide.
-#[inline]
+#[inline(always)]
 fn row<const N: usize>(table: &[f32], lanes: usize, index: u32) -> Option<SampledSpectrum<N>> {
     if lanes != N {
         return None;
@@ -78,7 +78,7 @@ impl Tabulated {
     }
 
     /// The values at `wl`, in `N` lanes.
-    #[inline]
+    #[inline(always)]
     pub fn get<const N: usize>(&self, wl: &Wavelengths) -> SampledSpectrum<N> {
         if let Some(c) = self.constant {
             return SampledSpectrum::splat(c);
