@@ -965,10 +965,17 @@ fn a_corner_that_surely_misses_is_what_the_full_trace_sees() {
             0.3 * s,
         )
     };
-    let mut scenes = vec![("jacks".to_string(), snell::generate::Generator::Jacks.nff(1))];
+    let jacks = snell::generate::Generator::Jacks.nff(1);
+    let mut scenes = vec![("jacks".to_string(), jacks.clone())];
     for s in [1e-6, 1.0, 1e9] {
         scenes.push((format!("scale {s:e}"), scaled(s)));
     }
+    // No primitive at all: every ray surely misses. And 657 primitives of jacks
+    // with a sphere far out (two trees, the outlier's its own): the shortcut is
+    // never taken.
+    scenes.push(("empty".to_string(), scaled(1.0).split("s ").next().unwrap().to_string()));
+    let deeper = snell::generate::Generator::Jacks.nff(3);
+    scenes.push(("two trees".to_string(), format!("{deeper}s 0 0 5000 1\n")));
     for (name, text) in scenes {
         let scene = nff(&text).unwrap();
         let settings = spd_settings(&scene, 8);
@@ -1008,7 +1015,7 @@ fn a_corner_that_surely_misses_is_what_the_full_trace_sees() {
                 }
             }
         }
-        assert!(aims.len() >= 64, "{name}: {} aims", aims.len());
+        assert!(aims.len() >= 64 || name == "empty", "{name}: {} aims", aims.len());
         for a in aims {
             rays.push(Ray::new(eye, (a - eye).normalize()));
         }
@@ -1037,11 +1044,18 @@ fn a_corner_that_surely_misses_is_what_the_full_trace_sees() {
                 ),
             }
         }
-        // Most misses take the shortcut; some rays near the objects do not.
-        assert!(
-            shortcuts > rays.len() / 2 && shortcuts <= misses && misses < rays.len(),
-            "{name}: {shortcuts} shortcuts, {misses} misses of {} rays",
-            rays.len()
-        );
+        let n = rays.len();
+        match name.as_str() {
+            "empty" => assert_eq!((shortcuts, misses), (n, n), "{name}"),
+            "two trees" => assert!(
+                shortcuts == 0 && misses > 10_000,
+                "{name}: {shortcuts} shortcuts, {misses} misses"
+            ),
+            // Most misses take the shortcut; some rays near the objects do not.
+            _ => assert!(
+                shortcuts > n / 2 && shortcuts <= misses && misses < n,
+                "{name}: {shortcuts} shortcuts, {misses} misses of {n} rays"
+            ),
+        }
     }
 }
