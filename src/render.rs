@@ -420,8 +420,8 @@ fn corner_row<const N: usize>(
     // reallocation.
     let mut corners = Vec::with_capacity(cw as usize);
     // Whether the last corner saw the background: then this one likely does too,
-    // and one box test may tell so (Integrator::background_seen), the same XYZ
-    // and counts as the full trace. Not tried after a hit, where it would be a
+    // and the root's node test may tell so (Integrator::background_seen), with
+    // the same XYZ and counts as the full trace. Not tried after a hit, where it would be a
     // second test of the ray that mostly fails.
     let mut missed = false;
     for x in 0..cw {

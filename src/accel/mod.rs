@@ -296,9 +296,10 @@ impl Accel {
     /// True when `ray` surely meets nothing before `tmax`: the scene is one tree
     /// and the ray enters none of its root's children (or the scene is empty).
     /// Then that node visit is counted, as [`Accel::closest_hit_counted`] counts
-    /// it, so the counts are the same; otherwise nothing is. The root test alone, without the closest-hit walk's
-    /// set-up, for a camera that sees much background (jacks sees little else). A
-    /// false answer says nothing: the ray may still hit nothing.
+    /// it, so the counts are the same; otherwise nothing is. The root's test
+    /// alone, without the closest-hit walk's set-up, for a camera that sees much
+    /// background (jacks sees little else). A false answer says nothing: the ray
+    /// may still hit nothing.
     #[inline]
     pub fn surely_misses(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> bool {
         match &self.parts[..] {

@@ -412,8 +412,8 @@ impl<'a> Integrator<'a> {
     /// meets no surface ([`crate::accel::Accel::surely_misses`]), counted as
     /// [`Integrator::pixel_sample_in`] counts a miss and the same to the bit as the
     /// XYZ of its radiance there; None when the ray may hit something, which
-    /// nothing is counted for. One box test and a lookup: the SPD's corner rays take
-    /// it after a corner that saw the background.
+    /// nothing is counted for. The root's node test and a table lookup: the SPD's
+    /// corner rays try it after a corner that saw the background.
     #[inline]
     pub fn background_seen<const N: usize>(
         &self,
