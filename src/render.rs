@@ -176,7 +176,8 @@ impl<'a> SampleMaker<'a> {
     }
 
     /// Sample `s` of pixel (x, y) into `out`, its spectra `N` lanes wide; false (and
-    /// counted) when its radiance is not finite.
+    /// counted) when its radiance is not finite. `row` is what the row's samples
+    /// before it left ([`RowState`]).
     #[allow(clippy::too_many_arguments)]
     fn sample<const N: usize>(
         &self,
@@ -184,7 +185,7 @@ impl<'a> SampleMaker<'a> {
         y: u32,
         s: u32,
         tally: &mut Tally,
-        occluders: &mut Occluders,
+        row: &mut RowState,
         out: &mut FilmSample,
     ) -> bool {
         let settings = self.settings;
@@ -204,17 +205,35 @@ impl<'a> SampleMaker<'a> {
             index: s,
             count: settings.spp,
         };
-        let (xyz, sample) = trace_sample::<N>(
-            self.integrator,
-            &ray,
-            wl,
-            &mut rng,
-            Some(pixel),
-            self.transparent_background,
-            tally,
-            occluders,
-            (x, y, s),
-        );
+        // After a sample that saw the background, the root's node test may tell that
+        // this one does too (Integrator::background_sample): the same sample and
+        // counts as the full trace, without its set-up.
+        let seen = match row.missed {
+            true => self.integrator.background_sample::<N>(&ray, wl, &mut tally.counts),
+            false => None,
+        };
+        let (xyz, sample) = match seen {
+            Some(sample) => finish_sample(
+                self.integrator,
+                wl,
+                sample,
+                self.transparent_background,
+                tally,
+                (x, y, s),
+            ),
+            None => trace_sample::<N>(
+                self.integrator,
+                &ray,
+                wl,
+                &mut rng,
+                Some(pixel),
+                self.transparent_background,
+                tally,
+                &mut row.occluders,
+                (x, y, s),
+            ),
+        };
+        row.missed = sample.first.is_none();
         if let Some(xyz) = xyz {
             self.spec.fill(out, fx as f64, fy as f64, wl, xyz, &sample);
         }
@@ -238,7 +257,21 @@ fn trace_sample<const N: usize>(
     occluders: &mut Occluders,
     at: (u32, u32, u32),
 ) -> (Option<[f64; 3]>, CameraSample<N>) {
-    let mut sample = integrator.pixel_sample_in::<N>(ray, wl, rng, pixel, &mut tally.counts, occluders);
+    let sample = integrator.pixel_sample_in::<N>(ray, wl, rng, pixel, &mut tally.counts, occluders);
+    finish_sample(integrator, wl, sample, transparent_background, tally, at)
+}
+
+/// A camera sample's XYZ, or None (counted in `tally`) when it is not finite, and
+/// the sample, its radiance zero where a transparent background is seen.
+#[inline(always)]
+fn finish_sample<const N: usize>(
+    integrator: &Integrator,
+    wl: &crate::spectrum::Wavelengths,
+    mut sample: CameraSample<N>,
+    transparent_background: bool,
+    tally: &mut Tally,
+    at: (u32, u32, u32),
+) -> (Option<[f64; 3]>, CameraSample<N>) {
     if transparent_background && sample.first.is_none() {
         sample.l = SampledSpectrum::ZERO;
     }
@@ -276,6 +309,15 @@ macro_rules! at_lane_width {
     };
 }
 
+/// What one row's samples hand on to the next: the shadow cache (see
+/// `Occluders`), and whether the last camera ray saw the background. Each row starts
+/// afresh, so that what a row does does not depend on the thread that traces it.
+#[derive(Default)]
+struct RowState {
+    occluders: Occluders,
+    missed: bool,
+}
+
 /// One row of the film's samples, in spectra `N` lanes wide, stopping early if
 /// `stop` turns true.
 fn film_row<const N: usize>(
@@ -287,16 +329,14 @@ fn film_row<const N: usize>(
     let spec = maker.spec;
     let mut acc = spec.row_accum(y);
     let mut tally = Tally::default();
-    // A shadow cache per row, so that what a row tests does not depend on the
-    // thread (see `Occluders`).
-    let mut occluders = Occluders::default();
+    let mut row = RowState::default();
     let mut sample = spec.empty_sample();
     for x in columns {
         if stop() {
             break;
         }
         for s in 0..maker.settings.spp {
-            if maker.sample::<N>(x, y, s, &mut tally, &mut occluders, &mut sample) {
+            if maker.sample::<N>(x, y, s, &mut tally, &mut row, &mut sample) {
                 spec.add(&mut acc, &sample);
             }
         }
@@ -414,16 +454,11 @@ fn corner_row<const N: usize>(
     stop: &(dyn Fn() -> bool + Sync),
 ) -> CornerRow {
     let mut tally = Tally::default();
-    let mut occluders = Occluders::default();
+    let mut row = RowState::default();
     let cw = settings.width + 1;
     // Sized up front: a row collected from an iterator of unknown length grew by
     // reallocation.
     let mut corners = Vec::with_capacity(cw as usize);
-    // Whether the last corner saw the background: then this one likely does too,
-    // and the root's node test may tell so (Integrator::background_seen), with
-    // the same XYZ and counts as the full trace. Not tried after a hit, where it would be a
-    // second test of the ray that mostly fails.
-    let mut missed = false;
     for x in 0..cw {
         if stop() {
             break;
@@ -432,7 +467,13 @@ fn corner_row<const N: usize>(
         let mut rng = SampleRng::new(settings.seed, corner, 0);
         let wl = integrator.wavelengths().sample(rng.uniform());
         let ray = camera.ray(x as f32, y as f32);
-        if missed && let Some(xyz) = integrator.background_seen::<N>(&ray, wl, &mut tally.counts) {
+        // After a corner that saw the background, this one likely does too, and the
+        // root's node test may tell so (Integrator::background_seen), with the same
+        // XYZ and counts as the full trace. Not tried after a hit, where it would be
+        // a second test of the ray that mostly fails.
+        if row.missed
+            && let Some(xyz) = integrator.background_seen::<N>(&ray, wl, &mut tally.counts)
+        {
             let xyz = tally.finite(&xyz, (x, y, 0)).then_some(xyz);
             corners.push((xyz.map_or([0.0; 3], |c| c.map(|v| v as f32)), false));
             continue;
@@ -445,11 +486,11 @@ fn corner_row<const N: usize>(
             None,
             false,
             &mut tally,
-            &mut occluders,
+            &mut row.occluders,
             (x, y, 0),
         );
-        missed = sample.first.is_none();
-        corners.push((xyz.map_or([0.0; 3], |c| c.map(|v| v as f32)), !missed));
+        row.missed = sample.first.is_none();
+        corners.push((xyz.map_or([0.0; 3], |c| c.map(|v| v as f32)), !row.missed));
     }
     (corners, tally)
 }
@@ -575,11 +616,11 @@ pub fn row_costs(scene: &Scene, settings: &RenderSettings) -> Vec<u64> {
         .into_par_iter()
         .map(|y| {
             let mut tally = Tally::default();
-            let mut occluders = Occluders::default();
+            let mut row = RowState::default();
             let mut sample = spec.empty_sample();
             for x in 0..settings.width {
                 for s in 0..settings.spp {
-                    at_lane_width!(integrator.lanes(), N => maker.sample::<N>(x, y, s, &mut tally, &mut occluders, &mut sample));
+                    at_lane_width!(integrator.lanes(), N => maker.sample::<N>(x, y, s, &mut tally, &mut row, &mut sample));
                 }
             }
             let c = tally.counts;

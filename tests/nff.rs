@@ -927,8 +927,10 @@ fn repeated_nff_surfaces_share_their_spectra() {
 /// The SPD corner loop's shortcut for background corners
 /// (`Integrator::background_seen`): a camera ray it says surely misses is one that
 /// the full trace finds hitting nothing, with the same XYZ to the bit and the same
-/// counts; a ray it lets through is counted for nothing. Over jacks (mostly
-/// background) and a scene of spheres, cones and a polygon at scales 1e-6 to 1e9,
+/// counts; a ray it lets through is counted for nothing. The film's form of it
+/// (`Integrator::background_sample`) takes the same rays and gives the full trace's
+/// radiance to the bit. Over jacks (mostly background), a scene of spheres, a cone
+/// and a polygon at scales 1e-6 to 1e9, an empty scene and a scene of two trees,
 /// with rays on a fine grid and rays aimed a hair inside and outside each sphere's
 /// silhouette and each polygon corner, where a box test is closest to wrong.
 #[test]
@@ -1029,6 +1031,20 @@ fn a_corner_that_surely_misses_is_what_the_full_trace_sees() {
             let s =
                 int.pixel_sample_in::<MAX_WAVELENGTHS>(ray, wl, &mut rng, None, &mut full, &mut Occluders::default());
             misses += usize::from(s.first.is_none());
+            // The film's form of it, which keeps the radiance: the same sample.
+            let mut film = RayCounts::default();
+            let sample = int.background_sample::<MAX_WAVELENGTHS>(ray, wl, &mut film);
+            assert_eq!(
+                sample.is_some(),
+                seen.is_some(),
+                "{name}: ray {i}: the two shortcuts disagree"
+            );
+            assert_eq!(film, quick, "{name}: ray {i}: the two shortcuts count differently");
+            if let Some(sample) = sample {
+                assert!(sample.first.is_none());
+                let bits = |l: &[f32]| l.iter().map(|v| v.to_bits()).collect::<Vec<u32>>();
+                assert_eq!(bits(&sample.l.0), bits(&s.l.0), "{name}: ray {i}: radiance");
+            }
             match seen {
                 Some(xyz) => {
                     shortcuts += 1;

@@ -431,6 +431,28 @@ impl<'a> Integrator<'a> {
         )
     }
 
+    /// [`Integrator::background_seen`] for the film's samples, which may keep the
+    /// radiance (spectral layers): the camera sample of `ray` when it surely meets
+    /// no surface, as [`Integrator::pixel_sample_in`] gives it and counts it (the
+    /// background's radiance, no surface); None, with nothing counted, when the ray
+    /// may hit something.
+    #[inline]
+    pub fn background_sample<const N: usize>(
+        &self,
+        ray: &Ray,
+        wl: &Wavelengths,
+        counts: &mut RayCounts,
+    ) -> Option<CameraSample<N>> {
+        if !self.scene.accel.surely_misses(ray, f32::INFINITY, counts) {
+            return None;
+        }
+        counts.camera += 1;
+        Some(CameraSample {
+            l: self.background.get(wl),
+            first: None,
+        })
+    }
+
     /// The wavelength packets of this render; camera rays must draw from these for
     /// the tabulated spectra to be used.
     pub fn wavelengths(&self) -> &WavelengthSampler {
