@@ -208,9 +208,10 @@ impl<'a> SampleMaker<'a> {
         // After a sample that saw the background, the root's node test may tell that
         // this one does too (Integrator::background_sample): the same sample and
         // counts as the full trace, without its set-up.
-        let seen = match row.missed {
-            true => self.integrator.background_sample::<N>(&ray, wl, &mut tally.counts),
-            false => None,
+        let seen = if row.missed {
+            self.integrator.background_sample::<N>(&ray, wl, &mut tally.counts)
+        } else {
+            None
         };
         let (xyz, sample) = match seen {
             Some(sample) => finish_sample(

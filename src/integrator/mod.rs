@@ -421,14 +421,10 @@ impl<'a> Integrator<'a> {
         wl: &Wavelengths,
         counts: &mut RayCounts,
     ) -> Option<[f64; 3]> {
-        if !self.scene.accel.surely_misses(ray, f32::INFINITY, counts) {
-            return None;
-        }
-        counts.camera += 1;
-        Some(
+        self.surely_background(ray, counts).then(|| {
             self.background_xyz(wl)
-                .unwrap_or_else(|| wl.to_xyz(&self.background.get::<N>(wl))),
-        )
+                .unwrap_or_else(|| wl.to_xyz(&self.background.get::<N>(wl)))
+        })
     }
 
     /// [`Integrator::background_seen`] for the film's samples, which may keep the
@@ -443,14 +439,20 @@ impl<'a> Integrator<'a> {
         wl: &Wavelengths,
         counts: &mut RayCounts,
     ) -> Option<CameraSample<N>> {
-        if !self.scene.accel.surely_misses(ray, f32::INFINITY, counts) {
-            return None;
-        }
-        counts.camera += 1;
-        Some(CameraSample {
+        self.surely_background(ray, counts).then(|| CameraSample {
             l: self.background.get(wl),
             first: None,
         })
+    }
+
+    /// Whether the camera ray `ray` surely sees the background, counted then as
+    /// [`Integrator::pixel_sample_in`] counts a miss (one camera ray, the root's
+    /// visit), and not at all otherwise.
+    #[inline(always)]
+    fn surely_background(&self, ray: &Ray, counts: &mut RayCounts) -> bool {
+        let missed = self.scene.accel.surely_misses(ray, f32::INFINITY, counts);
+        counts.camera += u64::from(missed);
+        missed
     }
 
     /// The wavelength packets of this render; camera rays must draw from these for
