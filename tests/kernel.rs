@@ -674,3 +674,101 @@ fn hinted_shadow_walks_answer_as_the_walk_alone() {
         );
     }
 }
+
+/// The two node tests ([`snell::accel::Kernel`]): the 8-lane AVX one this machine
+/// picks, when it can, and the baseline's two 4-lane halves give every walk the
+/// same answer to the bit, and the same node visits and primitive tests. Soups of
+/// triangles and spheres at scales from 1e-6 to 1e9; rays from random points, rays
+/// from the primitives' own vertices and centres (origins on box planes), rays with
+/// zero, tiny (1e-30) and negative-zero direction components, infinite and NaN
+/// origins, and tmax from 0 to infinity. Closest hits are compared by their whole
+/// surface point, nearest hits by primitive and distance, shadow walks by every
+/// crossing they visit, in order.
+#[test]
+fn both_node_tests_give_the_same_bits() {
+    use snell::accel::Kernel;
+    use snell::stats::RayCounts;
+    let best = Kernel::detect();
+    if matches!(best, Kernel::Baseline) {
+        eprintln!("skipped: this CPU (or SNELL_KERNEL) gives only the baseline node test");
+        return;
+    }
+    let mut rng = SampleRng::new(29, 0, 0);
+    let mut compared = 0;
+    for scale in [1e-6, 1.0, 1e4, 1e9] {
+        let at = DVec3::new(0.3, -0.2, 0.1) * scale;
+        let (mut accel, shapes) = soup(&mut rng, 2000, scale, at);
+        let mut origins: Vec<Vec3A> = (0..3000)
+            .map(|_| point(&mut rng, scale * 1.4, at - DVec3::splat(scale * 0.2)).as_vec3a())
+            .collect();
+        for s in &shapes {
+            match s {
+                Shape::Triangle(v) => origins.extend(v.iter().map(|p| p.as_vec3a())),
+                Shape::Sphere(c, r) => origins.extend([c.as_vec3a(), (*c + DVec3::X * *r).as_vec3a()]),
+            }
+        }
+        origins.extend([
+            Vec3A::new(f32::INFINITY, 0.5, 0.5),
+            Vec3A::new(f32::NEG_INFINITY, f32::INFINITY, 0.0),
+            Vec3A::splat(f32::NAN),
+        ]);
+        let special = [
+            Vec3A::X,
+            -Vec3A::Y,
+            Vec3A::new(-0.0, 0.6, 0.8),
+            Vec3A::new(1e-30, -1e-30, 1.0),
+            Vec3A::new(0.6, 0.0, -0.8),
+        ];
+        // Rays grazing the scene's box: from random points at its corners and at
+        // points on its edges, where a ray enters and leaves at one distance.
+        let (lo, hi) = accel.bounds().unwrap();
+        let mut grazing = Vec::new();
+        for c in 0..8 {
+            let pick = |bit: u32, a: f32, b: f32| if c & bit == 0 { a } else { b };
+            let corner = Vec3A::new(pick(1, lo.x, hi.x), pick(2, lo.y, hi.y), pick(4, lo.z, hi.z));
+            for _ in 0..40 {
+                let o = point(&mut rng, scale * 3.0, at - DVec3::splat(scale)).as_vec3a();
+                let f = rng.uniform();
+                let on_edge = Vec3A::new(lo.x + (hi.x - lo.x) * f, corner.y, corner.z);
+                grazing.push((o, (corner - o).normalize()));
+                grazing.push((o, (on_edge - o).normalize()));
+            }
+        }
+        for (i, &o) in origins.iter().enumerate() {
+            let d = if i % 5 == 0 {
+                special[(i / 5) % special.len()]
+            } else {
+                direction(&mut rng).as_vec3a()
+            };
+            let (o, d) = grazing.get(i).copied().unwrap_or((o, d));
+            let ray = Ray::new(o, d);
+            let tmax = match i % 4 {
+                0 => f32::INFINITY,
+                1 => (scale * 0.3 * rng.uniform() as f64) as f32,
+                2 => 0.0,
+                _ => (scale * 2.0) as f32,
+            };
+            let mut run = |kernel: Kernel| {
+                accel.set_kernel(kernel);
+                let mut counts = RayCounts::default();
+                let closest = accel
+                    .closest_hit_counted(&ray, tmax, &mut counts)
+                    .map(|h| surface_bits(&h));
+                let nearest = accel
+                    .nearest(&ray, tmax, &mut counts)
+                    .map(|n| (n.prim(), n.t().to_bits()));
+                let mut seen = Vec::new();
+                let reached = accel.shadow(&ray, tmax, &mut counts, |m, c| {
+                    seen.push((m, c.t.to_bits(), c.entering));
+                    Crossing::Continue
+                });
+                (closest, nearest, seen, reached, counts.node_visits, counts.prim_tests)
+            };
+            let baseline = run(Kernel::Baseline);
+            let picked = run(best);
+            assert_eq!(baseline, picked, "scale {scale}: ray {o} {d}, tmax {tmax}");
+            compared += usize::from(baseline.0.is_some());
+        }
+    }
+    assert!(compared > 2000, "{compared} closest hits compared");
+}

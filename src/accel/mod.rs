@@ -28,7 +28,7 @@ mod instance;
 mod wide;
 
 pub use instance::Instance;
-use wide::{Decided, Found, NodeRay, Root, WideBvh};
+use wide::{Baseline, Decided, Found, NodeRay, NodeTest, Root, WideBvh};
 
 /// Padding of each primitive's box, relative to its own coordinates: bounds such as a
 /// sphere's centre ± radius are rounded, and this covers that rounding many times.
@@ -60,6 +60,44 @@ pub struct Accel {
     attributes: VertexAttributes,
     /// Whether hits carry texture coordinates ([`Geometry::skip_uvs`]).
     uvs: bool,
+    kernel: Kernel,
+}
+
+/// Which node test the walks run ([`wide::NodeTest`]), picked by CPU detection when
+/// the BVH is built: 8 lanes in AVX on an x86-64-v3 CPU (AVX2, FMA, BMI, popcnt;
+/// the walk is then compiled for it, as a whole), two 4-lane halves on baseline
+/// x86-64. Both give the same bits: the same IEEE operations on the same values in
+/// the same order (Rust never fuses a multiply and an add), so the choice changes
+/// the speed and nothing else.
+#[derive(Clone, Copy, Debug)]
+pub enum Kernel {
+    Baseline,
+    #[cfg(target_arch = "x86_64")]
+    Avx(pulp::x86::V3),
+}
+
+impl Kernel {
+    /// The fastest kernel this CPU runs, or the baseline when the environment
+    /// variable `SNELL_KERNEL` is `baseline` (for comparisons).
+    pub fn detect() -> Kernel {
+        if std::env::var_os("SNELL_KERNEL").is_some_and(|v| v == "baseline") {
+            return Kernel::Baseline;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v3) = pulp::x86::V3::try_new() {
+            return Kernel::Avx(v3);
+        }
+        Kernel::Baseline
+    }
+
+    /// Its name, for `--stats` and the benches.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Baseline => "baseline",
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx(_) => "avx2",
+        }
+    }
 }
 
 /// A ray's nearest hit, as [`Accel::nearest`] finds it.
@@ -184,6 +222,7 @@ impl Accel {
             objects: Vec::new(),
             attributes,
             uvs: !skip_uvs,
+            kernel: Kernel::detect(),
         };
         for group in [core, outliers] {
             if !group.is_empty() {
@@ -282,6 +321,16 @@ impl Accel {
         self.prims.len()
     }
 
+    /// The node test the walks run ([`Kernel::detect`]).
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
+    /// Run the walks with `kernel` from now on (the tests compare the kernels).
+    pub fn set_kernel(&mut self, kernel: Kernel) {
+        self.kernel = kernel;
+    }
+
     /// The nearest surface in `(0, tmax)`.
     pub fn closest_hit(&self, ray: &Ray, tmax: f32) -> Option<SurfaceHit> {
         self.closest_hit_counted(ray, tmax, &mut RayCounts::default())
@@ -304,7 +353,7 @@ impl Accel {
     pub fn surely_misses(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> bool {
         match &self.parts[..] {
             [] => true,
-            [part] => match part.bvh.root(&NodeRay::new(ray.o, ray.d), tmax) {
+            [part] => match part.bvh.root(Baseline, &NodeRay::new(ray.o, ray.d), tmax) {
                 None => true,
                 Some((_, mask)) => {
                     counts.node_visits += u64::from(mask == 0);
@@ -397,8 +446,10 @@ impl Accel {
     /// it lowers at each hit, from the ray's [`Entry`]. Counts node visits and
     /// primitive tests.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn walk_closest<'a>(
         &'a self,
+        k: impl NodeTest,
         ray: &TestRay,
         entry: &Entry,
         mut tmax: f32,
@@ -407,16 +458,17 @@ impl Accel {
         mut visit: impl FnMut(usize, Found<'a>, &mut f32),
     ) {
         let (mut nodes, mut tests) = (0u64, 0u64);
-        for (k, part) in self.parts.iter().enumerate() {
+        for (i, part) in self.parts.iter().enumerate() {
             // The first part's root was tested with this tmax; the others' are
             // tested with the tmax as the parts before it left it.
-            let root = if k == 0 {
+            let root = if i == 0 {
                 entry.root
             } else {
-                part.bvh.root(&entry.ray, tmax)
+                part.bvh.root(k, &entry.ray, tmax)
             };
             if let Some(root) = root {
                 part.bvh.closest(
+                    k,
                     root,
                     &entry.ray,
                     &ray.woop,
@@ -435,9 +487,9 @@ impl Accel {
     /// or None (that one node visit counted) when it enters no child of the only
     /// root, so that a ray leaving the scene sets up no triangle test.
     #[inline(always)]
-    fn enter(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<Entry> {
+    fn enter(&self, k: impl NodeTest, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<Entry> {
         let nray = NodeRay::new(ray.o, ray.d);
-        let root = self.parts.first().and_then(|p| p.bvh.root(&nray, tmax));
+        let root = self.parts.first().and_then(|p| p.bvh.root(k, &nray, tmax));
         if self.parts.len() <= 1 && root.is_none_or(|(_, mask)| mask == 0) {
             counts.node_visits += u64::from(root.is_some());
             return None;
@@ -450,6 +502,7 @@ impl Accel {
     #[inline(always)]
     fn walk_any(
         &self,
+        k: impl NodeTest,
         ray: &TestRay,
         tmax: f32,
         from: u32,
@@ -463,7 +516,7 @@ impl Accel {
             let skip = from.wrapping_sub(part.first as u32);
             flow = part
                 .bvh
-                .any(&nray, &ray.woop, skip, tmax, (&mut nodes, &mut tests), |id, c| {
+                .any(k, &nray, &ray.woop, skip, tmax, (&mut nodes, &mut tests), |id, c| {
                     visit(part.first + id, c)
                 });
             if flow.is_break() {
@@ -518,16 +571,48 @@ fn split_outliers(prims: Vec<Item>) -> (Vec<Item>, Vec<Item>) {
     (core, outliers)
 }
 
-// The two walks, kept out of line so that profiles can tell traversal from shading
-// (tests/bench/breakdown.py); the call costs nothing measurable. (An AVX2/FMA clone
-// of each, picked at run time, was measured 4–9% slower than this baseline code on
-// the SPD scenes; see docs/benchmarks.md.)
+// The walks, kept out of line so that profiles can tell traversal from shading
+// (tests/bench/breakdown.py); the call costs nothing measurable. Each runs its body
+// with the accel's kernel: on an x86-64-v3 CPU inside `V3::vectorize`, so that the
+// whole walk, its leaf tests and its visitor are compiled for AVX2 and the 8-lane
+// node test's intrinsics are inlined into it (docs/benchmarks.md, "The node test
+// in AVX").
+
+/// Run `$body` with the accel's node test bound to `$k`, in a function compiled for
+/// that kernel's instructions.
+macro_rules! with_kernel {
+    ($accel:expr, |$k:ident| $body:expr) => {
+        match $accel.kernel {
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx(v3) => v3.vectorize(move || {
+                let $k = v3;
+                $body
+            }),
+            Kernel::Baseline => {
+                let $k = Baseline;
+                $body
+            }
+        }
+    };
+}
 
 #[inline(never)]
 fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayCounts) -> Option<SurfaceHit> {
-    let entry = accel.enter(ray, tmax, counts)?;
+    with_kernel!(accel, |k| closest_hit_with(k, accel, ray, tmax, from, counts))
+}
+
+#[inline(always)]
+fn closest_hit_with(
+    k: impl NodeTest,
+    accel: &Accel,
+    ray: &Ray,
+    tmax: f32,
+    from: u32,
+    counts: &mut RayCounts,
+) -> Option<SurfaceHit> {
+    let entry = accel.enter(k, ray, tmax, counts)?;
     let r = TestRay::new(ray);
-    let (id, h, decided) = nearest(accel, &r, &entry, tmax, from, counts)?;
+    let (id, h, decided) = nearest(k, accel, &r, &entry, tmax, from, counts)?;
     if let Some(d) = decided {
         // A triangle the leaf test decided. A flat one's surface point is built from
         // the leaf, which the walk has just read, not from the primitive, which would
@@ -560,9 +645,11 @@ fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayC
 /// [`Accel::nearest`], out of line as [`closest_hit`] is.
 #[inline(never)]
 fn nearest_only(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> Option<Nearest> {
-    let entry = accel.enter(ray, tmax, counts)?;
-    let r = TestRay::new(ray);
-    nearest(accel, &r, &entry, tmax, NO_PRIM, counts).map(|(id, hit, _)| Nearest { prim: id as u32, hit })
+    with_kernel!(accel, |k| {
+        let entry = accel.enter(k, ray, tmax, counts)?;
+        let r = TestRay::new(ray);
+        nearest(k, accel, &r, &entry, tmax, NO_PRIM, counts).map(|(id, hit, _)| Nearest { prim: id as u32, hit })
+    })
 }
 
 /// The closest-hit walk and its primitive tests: the nearest primitive hit before
@@ -570,6 +657,7 @@ fn nearest_only(accel: &Accel, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> 
 /// triangle's place in its leaf.
 #[inline(always)]
 fn nearest<'a>(
+    k: impl NodeTest,
     accel: &'a Accel,
     r: &TestRay,
     entry: &Entry,
@@ -579,7 +667,7 @@ fn nearest<'a>(
 ) -> Option<(usize, Hit, Option<Decided<'a>>)> {
     let mut best: Option<(usize, Hit, Option<Decided<'a>>)> = None;
     let mut inner = RayCounts::default();
-    accel.walk_closest(r, entry, tmax, from, counts, |id, found, tmax| {
+    accel.walk_closest(k, r, entry, tmax, from, counts, |id, found, tmax| {
         if id as u32 == from {
             return;
         }
@@ -614,6 +702,21 @@ fn shadow(
     counts: &mut RayCounts,
     each: &mut dyn FnMut(u32, Cross) -> ControlFlow<()>,
 ) -> bool {
+    with_kernel!(accel, |k| shadow_with(k, accel, ray, tmax, from, hint, counts, each))
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn shadow_with(
+    k: impl NodeTest,
+    accel: &Accel,
+    ray: &Ray,
+    tmax: f32,
+    from: u32,
+    hint: &mut u32,
+    counts: &mut RayCounts,
+    each: &mut dyn FnMut(u32, Cross) -> ControlFlow<()>,
+) -> bool {
     let r = TestRay::new(ray);
     let mut inner = RayCounts::default();
     let hinted = accel.prims.get(*hint as usize).filter(|_| *hint != from);
@@ -623,7 +726,7 @@ fn shadow(
     });
     let reached = !stopped && {
         let mut blocker = NO_PRIM;
-        let walked = accel.walk_any(&r, tmax, from, counts, |id, decided| {
+        let walked = accel.walk_any(k, &r, tmax, from, counts, |id, decided| {
             let flow = match decided {
                 _ if id as u32 == from => ControlFlow::Continue(()),
                 Some((material, cross)) => each(material, cross),

@@ -367,6 +367,67 @@ pub type Root = ([Vec4; 2], u32);
 /// 1 + 2γ₃, the widening of each far distance.
 const FAR_SCALE: f32 = 1.0 + 2.0 * gamma(3);
 
+/// How a walk runs the node test ([`WideNode::intersect`]'s arithmetic): as two
+/// 4-lane halves on baseline x86-64 ([`Baseline`]), or as one 8-lane test in 256-bit
+/// AVX registers ([`pulp::x86::V3`], an x86-64-v3 CPU's token). Both compute the same
+/// operations on the same values in the same order, lane by lane, so they give the
+/// same bits (tests/kernel.rs checks it); the walks are generic over it, and
+/// [`super::Kernel`] picks one at run time.
+pub trait NodeTest: Copy {
+    /// Each child's entry distance and the mask of the children the ray enters.
+    fn test(self, node: &WideNode, ray: &NodeRay, tmax: f32) -> ([Vec4; 2], u32);
+}
+
+/// The baseline x86-64 (SSE) node test.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Baseline;
+
+impl NodeTest for Baseline {
+    #[inline(always)]
+    fn test(self, node: &WideNode, ray: &NodeRay, tmax: f32) -> ([Vec4; 2], u32) {
+        node.intersect(ray, tmax)
+    }
+}
+
+/// The 8-lane node test in AVX. `vmaxps`, `vminps` and `vcmpps` (LE, ordered,
+/// signalling) are `maxps`, `minps` and `cmpleps` on eight lanes, NaN rules
+/// included, and the operands go in the order [`WideNode::intersect`] gives them.
+/// Outside a walk that [`pulp::x86::V3::vectorize`] runs it would still be right,
+/// only slow (the intrinsics would not be inlined).
+#[cfg(target_arch = "x86_64")]
+impl NodeTest for pulp::x86::V3 {
+    #[inline(always)]
+    fn test(self, node: &WideNode, ray: &NodeRay, tmax: f32) -> ([Vec4; 2], u32) {
+        use std::arch::x86_64::{__m256, _CMP_LE_OS};
+        let avx = self.avx;
+        let lanes = |p: &[Vec4; 2]| -> __m256 { bytemuck::cast(*p) };
+        let planes = |axis: usize| {
+            if ray.near_side[axis] == 0 {
+                (&node.lo[axis], &node.hi[axis])
+            } else {
+                (&node.hi[axis], &node.lo[axis])
+            }
+        };
+        let (px, py, pz) = (planes(0), planes(1), planes(2));
+        let o = ray.origin.map(|v| avx._mm256_set1_ps(v));
+        let inv = ray.inv_d.map(|v| avx._mm256_set1_ps(v));
+        let far_inv = ray.inv_d.map(|v| avx._mm256_set1_ps(v * FAR_SCALE));
+        let slab = |plane: &[Vec4; 2], axis: usize, scale: &[__m256; 3]| {
+            avx._mm256_mul_ps(avx._mm256_sub_ps(lanes(plane), o[axis]), scale[axis])
+        };
+        let t_near = avx._mm256_max_ps(
+            avx._mm256_max_ps(slab(px.0, 0, &inv), slab(py.0, 1, &inv)),
+            avx._mm256_max_ps(slab(pz.0, 2, &inv), avx._mm256_setzero_ps()),
+        );
+        let t_far = avx._mm256_min_ps(
+            avx._mm256_min_ps(slab(px.1, 0, &far_inv), slab(py.1, 1, &far_inv)),
+            avx._mm256_min_ps(slab(pz.1, 2, &far_inv), avx._mm256_set1_ps(tmax)),
+        );
+        let entered = avx._mm256_movemask_ps(avx._mm256_cmp_ps::<_CMP_LE_OS>(t_near, t_far)) as u32;
+        (bytemuck::cast(t_near), entered & node.used)
+    }
+}
+
 impl WideNode {
     /// The entry distance of each child, and the mask of the children the ray enters
     /// in [0, tmax]. Two halves of four lanes, in glam's `Vec4` (SSE): the
@@ -627,8 +688,8 @@ impl WideBvh {
     /// of those it enters before `tmax`, where [`WideBvh::closest`] starts; None for
     /// an empty tree.
     #[inline(always)]
-    pub fn root(&self, ray: &NodeRay, tmax: f32) -> Option<Root> {
-        self.nodes.first().map(|n| n.intersect(ray, tmax))
+    pub fn root(&self, k: impl NodeTest, ray: &NodeRay, tmax: f32) -> Option<Root> {
+        self.nodes.first().map(|n| k.test(n, ray, tmax))
     }
 
     /// Every primitive (by its index in leaf order) in a leaf whose box the ray enters
@@ -646,6 +707,7 @@ impl WideBvh {
     #[allow(clippy::too_many_arguments)]
     pub fn closest<'a>(
         &'a self,
+        k: impl NodeTest,
         entry: Root,
         ray: &NodeRay,
         woop: &WoopRay,
@@ -721,7 +783,7 @@ impl WideBvh {
             } else {
                 *nodes += 1;
                 let node = &self.nodes[current as usize];
-                let (near, mask) = node.intersect(ray, *tmax);
+                let (near, mask) = k.test(node, ray, *tmax);
                 if mask != 0 {
                     let first = mask.trailing_zeros() as usize;
                     let rest = mask & (mask - 1);
@@ -753,8 +815,10 @@ impl WideBvh {
     /// 4-wide leaf test decided, with its material and that crossing, as the
     /// triangle's own test would give them. Adds the node visits to `nodes`.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     pub fn any(
         &self,
+        k: impl NodeTest,
         ray: &NodeRay,
         woop: &WoopRay,
         skip: u32,
@@ -809,7 +873,7 @@ impl WideBvh {
             } else {
                 *nodes += 1;
                 let node = &self.nodes[current as usize];
-                let (_, mut mask) = node.intersect(ray, tmax);
+                let (_, mut mask) = k.test(node, ray, tmax);
                 if mask != 0 {
                     // Any order will do: the first entered child next, the rest
                     // stacked.
@@ -932,5 +996,77 @@ mod tests {
     #[test]
     fn a_triangle_block_is_240_bytes() {
         assert_eq!(std::mem::size_of::<TriangleLeaf>(), 240);
+    }
+
+    /// The AVX node test gives the baseline's entry distances and masks to the
+    /// bit, at the edges where rounding decides: nodes of random boxes (some lanes
+    /// empty, some flat, some unbounded) at scales from 1e-6 to 1e9, and rays from
+    /// random points, from box corners and through them (entering and leaving at one
+    /// distance, where the far distance's widening keeps the box), along box faces,
+    /// with zero, tiny and negative-zero direction components, infinite and NaN
+    /// origins, and tmax from 0 to infinity. Hits on the rays through corners show
+    /// that the widening is exercised.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_node_test_is_the_baseline_to_the_bit() {
+        use crate::sampler::SampleRng;
+        let Some(v3) = pulp::x86::V3::try_new() else {
+            eprintln!("skipped: this CPU has no AVX2");
+            return;
+        };
+        let mut rng = SampleRng::new(41, 0, 0);
+        let (mut checked, mut corner_hits) = (0, 0);
+        for scale in [1e-6f32, 1.0, 3e4, 1e9] {
+            for _ in 0..200 {
+                let mut bvh = WideBvh::default();
+                let node = bvh.add_node();
+                let mut corners = Vec::new();
+                let lanes = 1 + (rng.uniform() * 8.0) as usize % 8;
+                for lane in 0..lanes {
+                    let p = Vec3A::new(rng.uniform(), rng.uniform(), rng.uniform()) * scale;
+                    let mut e = Vec3A::new(rng.uniform(), rng.uniform(), rng.uniform()) * (scale * 0.3);
+                    if lane == 1 {
+                        e.y = 0.0; // flat
+                    }
+                    let (lo, mut hi) = (p, p + e);
+                    if lane == 2 {
+                        hi.x = f32::INFINITY;
+                    }
+                    bvh.set_child(node, lane, lane as u32, (lo, hi));
+                    corners.push(lo);
+                    corners.push(Vec3A::new(hi.x.min(scale * 2.0), lo.y, hi.z));
+                }
+                let n = &bvh.nodes[node as usize];
+                for k in 0..60 {
+                    let o = Vec3A::new(rng.uniform(), rng.uniform(), rng.uniform()) * (scale * 3.0) - scale;
+                    let c = corners[k % corners.len()];
+                    let d = Vec3A::new(rng.uniform(), rng.uniform(), rng.uniform()) - 0.5;
+                    let (o, d) = match k % 6 {
+                        0 => (o, (c - o).normalize()),
+                        1 => (c, d.normalize()),
+                        2 => (c, Vec3A::new(0.0, -0.0, 1.0)),
+                        3 => (o, Vec3A::new(1e-30, -1e-30, 1.0)),
+                        4 if k % 4 == 0 => (Vec3A::new(f32::INFINITY, o.y, f32::NAN), d.normalize()),
+                        _ => (o, d.normalize()),
+                    };
+                    let tmax = [f32::INFINITY, 0.0, scale * rng.uniform(), (c - o).length()][k % 4];
+                    let ray = NodeRay::new(o, d);
+                    let (a_near, a_mask) = Baseline.test(n, &ray, tmax);
+                    let (b_near, b_mask) = v3.test(n, &ray, tmax);
+                    let bits = |v: [Vec4; 2]| v.map(|h| h.to_array().map(f32::to_bits));
+                    assert_eq!(
+                        (bits(a_near), a_mask),
+                        (bits(b_near), b_mask),
+                        "scale {scale}: {o} {d} {tmax}"
+                    );
+                    checked += 1;
+                    corner_hits += usize::from(k % 6 == 0 && a_mask != 0);
+                }
+            }
+        }
+        assert!(
+            checked > 40_000 && corner_hits > 1000,
+            "{checked} rays, {corner_hits} through corners"
+        );
     }
 }

@@ -308,6 +308,10 @@ fn main() {
         eprintln!("Embree (libembree-dev) or cc is missing: snell's figures alone");
     }
     println!(
+        "snell's node test: {} ([`snell::accel::Kernel`]; `SNELL_KERNEL=baseline` for the baseline)\n",
+        snell::accel::Kernel::detect().name()
+    );
+    println!(
         "| mesh | triangles | rays | snell closest Mrays/s | Embree closest | ratio | snell closest + surface | snell any-hit Mrays/s | Embree any-hit | ratio | hits (snell / Embree) |"
     );
     println!("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---|");
