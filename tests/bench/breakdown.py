@@ -10,7 +10,8 @@ package `linux-perf` when perf is missing) and sorts the samples of the render's
 worker threads by function:
 - BVH traversal: the two walks in `snell::accel` (`closest_hit` and `shadow`, with
   the kernel of `accel/wide.rs` inlined in them, the 4-wide triangle-leaf test
-  included) and any of `accel::wide` left out of line;
+  included; with the AVX node test, the same walks inside pulp's
+  `V3::vectorize::imp_fastcall`) and any of `accel::wide` left out of line;
 - primitive tests: `Primitive::intersect` and `Primitive::crossings` (the dispatch),
   `Sphere::crossings`, `Cone::crossings`, `Triangle::intersect` and its f64 fallback
   (kept out of line for this, at no measurable cost);
@@ -38,7 +39,15 @@ SCENES = ["balls", "mount", "teapot", "tetra", "tree"]
 # SPD databases ../shared does not carry, written by `snell generate` at their
 # published size.
 GENERATED = ["rings", "gears"]
-TRAVERSAL = ("snell::accel::closest_hit", "snell::accel::shadow", "snell::accel::wide::", "snell::accel::Accel::")
+# With the AVX node test the walks run inside pulp's `V3::vectorize`, whose inner
+# function (`imp_fastcall`) is what perf names; snell uses pulp for nothing else.
+TRAVERSAL = (
+    "snell::accel::closest_hit",
+    "snell::accel::shadow",
+    "snell::accel::wide::",
+    "snell::accel::Accel::",
+    "pulp::x86::v3::V3::vectorize",
+)
 TESTS = (
     "Sphere::crossings",
     "Sphere::intersect",
