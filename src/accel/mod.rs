@@ -601,6 +601,7 @@ fn closest_hit(accel: &Accel, ray: &Ray, tmax: f32, from: u32, counts: &mut RayC
     with_kernel!(accel, |k| closest_hit_with(k, accel, ray, tmax, from, counts))
 }
 
+/// [`closest_hit`] with the node test `k`.
 #[inline(always)]
 fn closest_hit_with(
     k: impl NodeTest,
@@ -702,19 +703,18 @@ fn shadow(
     counts: &mut RayCounts,
     each: &mut dyn FnMut(u32, Cross) -> ControlFlow<()>,
 ) -> bool {
-    with_kernel!(accel, |k| shadow_with(k, accel, ray, tmax, from, hint, counts, each))
+    with_kernel!(accel, |k| shadow_with(k, accel, ray, tmax, from, (hint, counts), each))
 }
 
+/// [`shadow`] with the node test `k`; `hint` and `counts` as there.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn shadow_with(
     k: impl NodeTest,
     accel: &Accel,
     ray: &Ray,
     tmax: f32,
     from: u32,
-    hint: &mut u32,
-    counts: &mut RayCounts,
+    (hint, counts): (&mut u32, &mut RayCounts),
     each: &mut dyn FnMut(u32, Cross) -> ControlFlow<()>,
 ) -> bool {
     let r = TestRay::new(ray);

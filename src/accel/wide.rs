@@ -401,14 +401,7 @@ impl NodeTest for pulp::x86::V3 {
         use std::arch::x86_64::{__m256, _CMP_LE_OS};
         let avx = self.avx;
         let lanes = |p: &[Vec4; 2]| -> __m256 { bytemuck::cast(*p) };
-        let planes = |axis: usize| {
-            if ray.near_side[axis] == 0 {
-                (&node.lo[axis], &node.hi[axis])
-            } else {
-                (&node.hi[axis], &node.lo[axis])
-            }
-        };
-        let (px, py, pz) = (planes(0), planes(1), planes(2));
+        let [px, py, pz] = [0, 1, 2].map(|axis| node.planes(ray, axis));
         let o = ray.origin.map(|v| avx._mm256_set1_ps(v));
         let inv = ray.inv_d.map(|v| avx._mm256_set1_ps(v));
         let far_inv = ray.inv_d.map(|v| avx._mm256_set1_ps(v * FAR_SCALE));
@@ -429,6 +422,16 @@ impl NodeTest for pulp::x86::V3 {
 }
 
 impl WideNode {
+    /// The children's near planes on `axis` for `ray`, and their far planes.
+    #[inline(always)]
+    fn planes(&self, ray: &NodeRay, axis: usize) -> (&[Vec4; 2], &[Vec4; 2]) {
+        if ray.near_side[axis] == 0 {
+            (&self.lo[axis], &self.hi[axis])
+        } else {
+            (&self.hi[axis], &self.lo[axis])
+        }
+    }
+
     /// The entry distance of each child, and the mask of the children the ray enters
     /// in [0, tmax]. Two halves of four lanes, in glam's `Vec4` (SSE): the
     /// compiler's own vectorising of an 8-lane loop shuffled more than it computed.
@@ -436,14 +439,7 @@ impl WideNode {
     fn intersect(&self, ray: &NodeRay, tmax: f32) -> ([Vec4; 2], u32) {
         let mut near = [Vec4::ZERO; 2];
         let mut mask = 0u32;
-        let planes = |axis: usize| {
-            if ray.near_side[axis] == 0 {
-                (&self.lo[axis], &self.hi[axis])
-            } else {
-                (&self.hi[axis], &self.lo[axis])
-            }
-        };
-        let (px, py, pz) = (planes(0), planes(1), planes(2));
+        let [px, py, pz] = [0, 1, 2].map(|axis| self.planes(ray, axis));
         let o = ray.origin.map(Vec4::splat);
         let inv = ray.inv_d.map(Vec4::splat);
         let far_inv = ray.inv_d.map(|v| Vec4::splat(v * FAR_SCALE));
