@@ -262,3 +262,43 @@ fn a_missing_scene_file_names_the_file() {
         stderr(&o)
     );
 }
+
+/// The node test is picked at run time, and `SNELL_KERNEL` picks it by hand: the
+/// baseline and the default (AVX2 on a CPU that has it) write the same file byte
+/// for byte, on one thread and on two, a transmissive scene (the gem: refraction,
+/// dispersion, transmissive shadows) at 2 spp; an unknown value is named on stderr
+/// and changes nothing else.
+#[test]
+fn the_node_tests_write_the_same_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = data_dir().join("scenes/gem.toml");
+    let render = |kernel: Option<&str>, threads: &str, name: &str| {
+        let out = dir.path().join(name);
+        let mut cmd = Command::new(snell_bin());
+        cmd.args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap()])
+            .args(["--spp", "2", "--width", "96", "--height", "72", "--threads", threads])
+            .env("SOURCE_DATE_EPOCH", "1700000000")
+            .env_remove("SNELL_KERNEL")
+            .current_dir(dir.path());
+        if let Some(k) = kernel {
+            cmd.env("SNELL_KERNEL", k);
+        }
+        let o = cmd.output().expect("snell runs");
+        assert!(o.status.success(), "{}", stderr(&o));
+        (std::fs::read(&out).unwrap(), stderr(&o))
+    };
+    let (default, _) = render(None, "1", "default.exr");
+    for (kernel, threads) in [("baseline", "1"), ("baseline", "2"), ("avx2", "2")] {
+        let (file, _) = render(Some(kernel), threads, &format!("{kernel}{threads}.exr"));
+        assert!(
+            file == default,
+            "SNELL_KERNEL={kernel} on {threads} threads wrote another file"
+        );
+    }
+    let (file, err) = render(Some("avx512"), "1", "unknown.exr");
+    assert!(file == default);
+    assert!(
+        err.contains("SNELL_KERNEL=\"avx512\" is not a node test (expected baseline or avx2)"),
+        "{err}"
+    );
+}

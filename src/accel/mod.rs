@@ -77,12 +77,36 @@ pub enum Kernel {
 }
 
 impl Kernel {
-    /// The fastest kernel this CPU runs, or the baseline when the environment
-    /// variable `SNELL_KERNEL` is `baseline` (for comparisons).
+    /// The fastest kernel this CPU runs, unless the environment variable
+    /// `SNELL_KERNEL` asks for another (for comparisons): `baseline`, or `avx2`
+    /// (the default where the CPU has it). Decided once per process; an unknown
+    /// value, or `avx2` on a CPU without it, is said once on stderr and the
+    /// fastest kernel is used.
     pub fn detect() -> Kernel {
-        if std::env::var_os("SNELL_KERNEL").is_some_and(|v| v == "baseline") {
-            return Kernel::Baseline;
-        }
+        static KERNEL: std::sync::OnceLock<Kernel> = std::sync::OnceLock::new();
+        *KERNEL.get_or_init(|| {
+            let best = Kernel::best();
+            match std::env::var("SNELL_KERNEL").as_deref() {
+                Err(_) => best,
+                Ok("baseline") => Kernel::Baseline,
+                Ok("avx2") if matches!(best, Kernel::Baseline) => {
+                    eprintln!("snell: SNELL_KERNEL=avx2, but this CPU has no AVX2: the baseline node test is used");
+                    best
+                }
+                Ok("avx2") => best,
+                Ok(other) => {
+                    eprintln!(
+                        "snell: SNELL_KERNEL={other:?} is not a node test (expected baseline or avx2): {} is used",
+                        best.name()
+                    );
+                    best
+                }
+            }
+        })
+    }
+
+    /// The fastest kernel this CPU runs.
+    fn best() -> Kernel {
         #[cfg(target_arch = "x86_64")]
         if let Some(v3) = pulp::x86::V3::try_new() {
             return Kernel::Avx(v3);
