@@ -4,6 +4,10 @@ simulated branch mispredictions of one render each, under Valgrind's cachegrind.
 
 Usage: python3 tests/bench/counts.py OLD_SNELL NEW_SNELL SCENE [render flags...]
 
+Either side may start with environment assignments, in one quoted argument, to
+compare one binary under two environments: for the two node tests,
+`counts.py "SNELL_KERNEL=baseline target/release/snell" target/release/snell SCENE`.
+
 On a shared machine a single timing moves by 5-20% between runs, more than most
 changes to the kernel or the shading gain. These counts hardly move: the same
 binary and scene gave instruction counts 0.05% apart in two runs (the thread
@@ -22,7 +26,9 @@ Needs valgrind (Debian's `valgrind` package). Only the Python standard library i
 used.
 """
 
+import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -33,7 +39,20 @@ IPC = 2.0
 MISPREDICT_CYCLES = 13.0
 
 
-def counts(snell, scene, flags, work):
+def split_side(side):
+    """The environment assignments at the start of `side`, and the binary after them."""
+    words = shlex.split(side)
+    env = {}
+    while len(words) > 1 and "=" in words[0]:
+        key, value = words.pop(0).split("=", 1)
+        env[key] = value
+    if len(words) != 1:
+        sys.exit(f"error: expected [KEY=VALUE ...] SNELL, got {side!r}")
+    return env, words[0]
+
+
+def counts(side, scene, flags, work):
+    extra, snell = split_side(side)
     out = Path(work) / "cachegrind.out"
     cmd = [
         "valgrind",
@@ -51,7 +70,7 @@ def counts(snell, scene, flags, work):
         str(Path(work) / "out.exr"),
         *flags,
     ]
-    run = subprocess.run(cmd, capture_output=True, text=True)
+    run = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, **extra})
     if run.returncode != 0:
         sys.exit(f"error: {snell} failed under valgrind:\n{run.stderr[-2000:]}")
     numbers = {}
