@@ -114,7 +114,7 @@ impl Kernel {
         Kernel::Baseline
     }
 
-    /// Its name, for `--stats` and the benches.
+    /// Its name, as `SNELL_KERNEL` spells it (for messages and the kernel bench).
     pub fn name(self) -> &'static str {
         match self {
             Kernel::Baseline => "baseline",
@@ -345,11 +345,6 @@ impl Accel {
         self.prims.len()
     }
 
-    /// The node test the walks run ([`Kernel::detect`]).
-    pub fn kernel(&self) -> Kernel {
-        self.kernel
-    }
-
     /// Run the walks with `kernel` from now on (the tests compare the kernels).
     pub fn set_kernel(&mut self, kernel: Kernel) {
         self.kernel = kernel;
@@ -377,6 +372,9 @@ impl Accel {
     pub fn surely_misses(&self, ray: &Ray, tmax: f32, counts: &mut RayCounts) -> bool {
         match &self.parts[..] {
             [] => true,
+            // The baseline node test: this one test runs outside the walks'
+            // `V3::vectorize`, where the AVX test's intrinsics would not be inlined
+            // (the same bits either way).
             [part] => match part.bvh.root(Baseline, &NodeRay::new(ray.o, ray.d), tmax) {
                 None => true,
                 Some((_, mask)) => {
