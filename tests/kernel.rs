@@ -660,6 +660,15 @@ fn hinted_shadow_walks_answer_as_the_walk_alone() {
                 if hint == own && own != NO_PRIM && hint != from {
                     assert_eq!((counts.node_visits, got), (0, own), "scale {scale}, ray {k}: walked");
                 }
+                // The opaque scene's walk (Accel::occluded_hinted): the same answer,
+                // blocker and counts.
+                let (mut opaque, mut opaque_counts) = (hint, snell::integrator::RayCounts::default());
+                let occluded = accel.occluded_hinted(&ray, tmax, from, &mut opaque, &mut opaque_counts);
+                assert_eq!(
+                    (!occluded, opaque, opaque_counts.node_visits, opaque_counts.prim_tests),
+                    (answer, got, counts.node_visits, counts.prim_tests),
+                    "scale {scale}, ray {k}: hint {hint}, opaque walk"
+                );
             }
             if plain {
                 clear += 1;

@@ -896,6 +896,40 @@ fn the_shadow_cache_changes_the_work_not_the_image() {
     }
 }
 
+/// A scene whose every surface is opaque traces its shadow rays with the walk that
+/// stops at the first crossing (`Accel::occluded_hinted`); with one transmissive
+/// material anywhere in the scene, the shadow rays go through the walk that sums
+/// transmittances. Lattice at size 3, and the same lattice with a tiny glass sphere
+/// far below it (which no ray meets), give the same film bits and ray counts, on
+/// one thread and on two.
+#[test]
+fn an_opaque_scene_shades_as_the_transmittance_walk_does() {
+    let opaque = snell::generate::Generator::Lattice.nff(3);
+    let with_glass = format!("{opaque}f 1 1 1 0 0 1 0.9 1.5\ns 0 0 -10000 0.001\n");
+    let mut films = Vec::new();
+    for text in [&opaque, &with_glass] {
+        let scene = nff(text).unwrap();
+        assert_eq!(
+            scene.materials.iter().any(|m| !m.is_opaque()),
+            text == &with_glass,
+            "which scene transmits"
+        );
+        let settings = spd_settings(&scene, 96);
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let r = pool.install(|| render(&scene, &settings, &|| {}));
+            let c = r.counts;
+            let bits: Vec<u64> = r.film.xyz.iter().flatten().map(|v| v.to_bits()).collect();
+            films.push((bits, [c.camera, c.camera_hits, c.shadow, c.reflection, c.refraction]));
+        }
+    }
+    assert!(films[0].1[2] > 10_000, "shadow rays: {:?}", films[0].1);
+    for (i, f) in films.iter().enumerate().skip(1) {
+        assert_eq!(f.1, films[0].1, "render {i}: ray counts");
+        assert!(f.0 == films[0].0, "render {i}: film bits");
+    }
+}
+
 /// Repeated `f` lines (the SPD's lattice writes one before each primitive) give
 /// materials of their own, named by their line, whose spectra are the first such
 /// line's, shared rather than upsampled from RGB again; a line that differs in any

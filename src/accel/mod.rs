@@ -463,6 +463,16 @@ impl Accel {
         shadow(self, ray, tmax, from, hint, counts, &mut each)
     }
 
+    /// [`Accel::shadow_hinted`] for a scene whose every surface stops a shadow ray
+    /// (no material transmits): whether the ray reaches `tmax` without crossing any
+    /// surface. The same walk, answer, hint and counts as `shadow_hinted` with a
+    /// `visit` that always says stop, without calling one through a pointer at
+    /// each crossing.
+    #[inline]
+    pub fn occluded_hinted(&self, ray: &Ray, tmax: f32, from: u32, hint: &mut u32, counts: &mut RayCounts) -> bool {
+        !unblocked(self, ray, tmax, from, hint, counts)
+    }
+
     /// The closest-hit walk: every primitive whose box the ray enters before `tmax`,
     /// over every part, near to far, handed to `visit` with the current `tmax`, which
     /// it lowers at each hit, from the ray's [`Entry`]. Counts node visits and
@@ -728,23 +738,42 @@ fn shadow(
     with_kernel!(accel, |k| shadow_with(k, accel, ray, tmax, from, (hint, counts), each))
 }
 
+/// [`Accel::occluded_hinted`]'s walk, out of line as [`shadow`] is: true when the
+/// ray reaches `tmax`.
+#[inline(never)]
+fn unblocked(accel: &Accel, ray: &Ray, tmax: f32, from: u32, hint: &mut u32, counts: &mut RayCounts) -> bool {
+    with_kernel!(accel, |k| shadow_with(
+        k,
+        accel,
+        ray,
+        tmax,
+        from,
+        (hint, counts),
+        &mut |_, _| ControlFlow::Break(())
+    ))
+}
+
 /// [`shadow`] with the node test `k`; `hint` and `counts` as there.
 #[inline(always)]
-fn shadow_with(
+fn shadow_with<F>(
     k: impl NodeTest,
     accel: &Accel,
     ray: &Ray,
     tmax: f32,
     from: u32,
     (hint, counts): (&mut u32, &mut RayCounts),
-    each: &mut dyn FnMut(u32, Cross) -> ControlFlow<()>,
-) -> bool {
+    each: &mut F,
+) -> bool
+where
+    F: FnMut(u32, Cross) -> ControlFlow<()> + ?Sized,
+{
     let r = TestRay::new(ray);
     let mut inner = RayCounts::default();
     let hinted = accel.prims.get(*hint as usize).filter(|_| *hint != from);
     let stopped = hinted.is_some_and(|p| {
         counts.prim_tests += 1;
-        p.crossings(&r, tmax, &accel.attributes, &mut inner, each).is_break()
+        p.crossings(&r, tmax, &accel.attributes, &mut inner, &mut |m, c| each(m, c))
+            .is_break()
     });
     let reached = !stopped && {
         let mut blocker = NO_PRIM;
@@ -752,7 +781,7 @@ fn shadow_with(
             let flow = match decided {
                 _ if id as u32 == from => ControlFlow::Continue(()),
                 Some((material, cross)) => each(material, cross),
-                None => accel.prims[id].crossings(&r, tmax, &accel.attributes, &mut inner, each),
+                None => accel.prims[id].crossings(&r, tmax, &accel.attributes, &mut inner, &mut |m, c| each(m, c)),
             };
             if flow.is_break() {
                 blocker = id as u32;

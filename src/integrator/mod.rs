@@ -101,6 +101,8 @@ pub struct Integrator<'a> {
     /// Points per area light per shading point, and their strata.
     light_samples: u32,
     light_strata: (u32, u32),
+    /// No material transmits: every surface blocks a shadow ray.
+    opaque: bool,
 }
 
 /// The largest f32 below 1.
@@ -380,6 +382,7 @@ impl<'a> Integrator<'a> {
             basis,
             light_samples: settings.light_samples.max(1),
             light_strata: crate::sampler::strata(settings.light_samples.max(1)),
+            opaque: scene.materials.iter().all(Material::is_opaque),
         }
     }
 
@@ -914,6 +917,23 @@ impl<'a> Integrator<'a> {
         } else {
             f32::INFINITY
         };
+        if self.opaque {
+            // Every surface stops the ray: the walk below, with its first crossing
+            // as the blocker, without the transmittance's bookkeeping.
+            let mut blocker = cx.occluders.hint(occluder);
+            let ray = Ray::new(origin, inc.wi);
+            let from = at.hit.leaving(inc.wi);
+            let blocked = self
+                .scene
+                .accel
+                .occluded_hinted(&ray, tmax, from, &mut blocker, cx.counts);
+            cx.occluders.set(occluder, blocker);
+            return if blocked {
+                Transmittance::Blocked
+            } else {
+                Transmittance::Clear
+            };
+        }
         let mut s = SampledSpectrum::splat(1.0);
         // Whether any surface was crossed: until one is, S_L is exactly 1.
         let mut crossed = false;
