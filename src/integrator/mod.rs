@@ -862,10 +862,17 @@ impl<'a> Integrator<'a> {
         if kd == 0.0 && ks == 0.0 {
             return Direct::Dark;
         }
-        let s_l = match self.shadow(at, inc, beta, occluder, cx) {
-            Transmittance::Blocked => return Direct::Dark,
-            Transmittance::Clear => None,
-            Transmittance::Partial(s) => Some(s),
+        let s_l = if self.opaque {
+            if self.blocked(at, inc, occluder, cx) {
+                return Direct::Dark;
+            }
+            None
+        } else {
+            match self.shadow(at, inc, beta, occluder, cx) {
+                Transmittance::Blocked => return Direct::Dark,
+                Transmittance::Clear => None,
+                Transmittance::Partial(s) => Some(s),
+            }
         };
         if let (None, Some(group), None) = (&s_l, light.group, &light.specular) {
             return Direct::Weights {
@@ -897,6 +904,35 @@ impl<'a> Integrator<'a> {
         Direct::Light(c * inc.scale)
     }
 
+    /// A shadow ray's origin and length, counted.
+    #[inline(always)]
+    fn shadow_ray<const N: usize>(&self, at: &Local<N>, inc: &Incident, cx: &mut Cx) -> (Vec3A, f32) {
+        cx.counts.shadow += 1;
+        let origin = spawn_origin(at.hit.p, at.hit.p_error, at.ng, inc.wi);
+        let tmax = if inc.distance.is_finite() {
+            inc.distance * (1.0 - SHADOW_EPSILON)
+        } else {
+            f32::INFINITY
+        };
+        (origin, tmax)
+    }
+
+    /// [`Integrator::shadow`] in a scene where no material transmits, so that every
+    /// surface stops a shadow ray: whether one does. The same walk, with its first
+    /// crossing as the blocker, without the transmittance's bookkeeping.
+    fn blocked<const N: usize>(&self, at: &Local<N>, inc: &Incident, occluder: usize, cx: &mut Cx) -> bool {
+        let (origin, tmax) = self.shadow_ray(at, inc, cx);
+        let mut blocker = cx.occluders.hint(occluder);
+        let ray = Ray::new(origin, inc.wi);
+        let from = at.hit.leaving(inc.wi);
+        let blocked = self
+            .scene
+            .accel
+            .occluded_hinted(&ray, tmax, from, &mut blocker, cx.counts);
+        cx.occluders.set(occluder, blocker);
+        blocked
+    }
+
     /// S_L: the product of K_T over every surface between the point and the light,
     /// times the Beer–Lambert transmittance of each absorbing medium along the way.
     /// The opaque primitive that blocked this light's last shadow ray at this depth
@@ -910,30 +946,7 @@ impl<'a> Integrator<'a> {
         cx: &mut Cx,
     ) -> Transmittance<N> {
         let wl = cx.wl;
-        cx.counts.shadow += 1;
-        let origin = spawn_origin(at.hit.p, at.hit.p_error, at.ng, inc.wi);
-        let tmax = if inc.distance.is_finite() {
-            inc.distance * (1.0 - SHADOW_EPSILON)
-        } else {
-            f32::INFINITY
-        };
-        if self.opaque {
-            // Every surface stops the ray: the walk below, with its first crossing
-            // as the blocker, without the transmittance's bookkeeping.
-            let mut blocker = cx.occluders.hint(occluder);
-            let ray = Ray::new(origin, inc.wi);
-            let from = at.hit.leaving(inc.wi);
-            let blocked = self
-                .scene
-                .accel
-                .occluded_hinted(&ray, tmax, from, &mut blocker, cx.counts);
-            cx.occluders.set(occluder, blocker);
-            return if blocked {
-                Transmittance::Blocked
-            } else {
-                Transmittance::Clear
-            };
-        }
+        let (origin, tmax) = self.shadow_ray(at, inc, cx);
         let mut s = SampledSpectrum::splat(1.0);
         // Whether any surface was crossed: until one is, S_L is exactly 1.
         let mut crossed = false;
