@@ -169,6 +169,39 @@ enum Direct<const N: usize> {
     Light(SampledSpectrum<N>),
 }
 
+impl<const N: usize> Direct<N> {
+    /// Add this light's term, times `scale`, to the group weights or to `l`.
+    #[inline(always)]
+    fn add_to(self, weights: &mut [(f32, f32); LIGHT_GROUPS], l: &mut SampledSpectrum<N>, scale: f32) {
+        match self {
+            Direct::Dark => {}
+            Direct::Weights {
+                group,
+                diffuse,
+                specular,
+            } => {
+                weights[group].0 += diffuse * scale;
+                weights[group].1 += specular * scale;
+            }
+            Direct::Light(c) => *l += c * scale,
+        }
+    }
+}
+
+/// What the light from one source at a shading point depends on besides the light
+/// itself: the point, its material and its tables, the reflectances (looked up by
+/// the first light that reaches the point), the light's tables and index, and the
+/// depth.
+type Lit<'a, const N: usize> = (
+    &'a Local<'a, N>,
+    &'a Material,
+    &'a MaterialTables,
+    &'a mut Option<Reflectances<N>>,
+    &'a LightTables,
+    usize,
+    u32,
+);
+
 /// A textured surface's texel spectra at one hit, for K_A, K_D, K_S and K_T.
 type Tints<const N: usize> = [Option<SampledSpectrum<N>>; 4];
 
@@ -721,50 +754,14 @@ impl<'a> Integrator<'a> {
             // Looked up when the first light reaches the point.
             let mut refl: Option<Reflectances<N>> = None;
             let mut weights = [(0.0f32, 0.0f32); LIGHT_GROUPS];
-            let mut add = |direct: Direct<N>, l: &mut SampledSpectrum<N>, scale: f32| match direct {
-                Direct::Dark => {}
-                Direct::Weights {
-                    group,
-                    diffuse,
-                    specular,
-                } => {
-                    weights[group].0 += diffuse * scale;
-                    weights[group].1 += specular * scale;
-                }
-                Direct::Light(c) => *l += c * scale,
-            };
             for (light_index, (light, tables)) in self.scene.lights.iter().zip(&self.lights).enumerate() {
                 let occluder = Occluders::slot(light_index, depth);
                 if light.is_area() {
-                    let n = self.light_samples;
-                    // At the camera's hit, strata over the whole pixel (see PixelSample).
-                    let joint = cx.pixel.filter(|p| depth == 1 && p.count > 1);
-                    let (total, (nx, ny)) = match joint {
-                        Some(p) => (n * p.count, crate::sampler::strata(n * p.count)),
-                        None => (n, self.light_strata),
-                    };
-                    let inv_n = 1.0 / n as f32;
-                    for k in 0..n {
-                        let cell = match joint {
-                            Some(p) => crate::sampler::permute(p.index * n + k, total, p.key ^ light_index as u64),
-                            None => k,
-                        };
-                        let u1 = ((cell % nx) as f32 + cx.rng.uniform()) / nx as f32;
-                        let u2 = ((cell / nx) as f32 + cx.rng.uniform()) / ny as f32;
-                        if let Some(inc) = light.sample_incident(hit.p, u1.min(ONE_BELOW), u2.min(ONE_BELOW)) {
-                            add(
-                                self.direct(&at, m, mt, &mut refl, tables, &inc, beta, occluder, cx),
-                                &mut l,
-                                inv_n,
-                            );
-                        }
-                    }
+                    let lit = (&at, m, mt, &mut refl, tables, light_index, depth);
+                    self.area_light(lit, beta, cx, &mut weights, &mut l);
                 } else if let Some(inc) = light.incident(hit.p) {
-                    add(
-                        self.direct(&at, m, mt, &mut refl, tables, &inc, beta, occluder, cx),
-                        &mut l,
-                        1.0,
-                    );
+                    let direct = self.direct(&at, m, mt, &mut refl, tables, &inc, beta, occluder, cx);
+                    direct.add_to(&mut weights, &mut l, 1.0);
                 }
             }
             for (group, &(wd, ws)) in weights[..self.light_groups.len()].iter().enumerate() {
@@ -810,6 +807,43 @@ impl<'a> Integrator<'a> {
             terms.refract(self.refracted(&at, interface, &k_t, depth, beta, cx));
         }
         terms
+    }
+
+    /// The direct light from area light `light_index`: the mean of its samples, each
+    /// added to `weights` and `l` as [`Direct::add_to`] does. Out of line, so that
+    /// the stratification's set-up is not hoisted into the shading of every point
+    /// lit by point lights.
+    #[inline(never)]
+    fn area_light<const N: usize>(
+        &self,
+        (at, m, mt, refl, tables, light_index, depth): Lit<'_, N>,
+        beta: &SampledSpectrum<N>,
+        cx: &mut Cx,
+        weights: &mut [(f32, f32); LIGHT_GROUPS],
+        l: &mut SampledSpectrum<N>,
+    ) {
+        let light = &self.scene.lights[light_index];
+        let occluder = Occluders::slot(light_index, depth);
+        let n = self.light_samples;
+        // At the camera's hit, strata over the whole pixel (see PixelSample).
+        let joint = cx.pixel.filter(|p| depth == 1 && p.count > 1);
+        let (total, (nx, ny)) = match joint {
+            Some(p) => (n * p.count, crate::sampler::strata(n * p.count)),
+            None => (n, self.light_strata),
+        };
+        let inv_n = 1.0 / n as f32;
+        for k in 0..n {
+            let cell = match joint {
+                Some(p) => crate::sampler::permute(p.index * n + k, total, p.key ^ light_index as u64),
+                None => k,
+            };
+            let u1 = ((cell % nx) as f32 + cx.rng.uniform()) / nx as f32;
+            let u2 = ((cell / nx) as f32 + cx.rng.uniform()) / ny as f32;
+            if let Some(inc) = light.sample_incident(at.hit.p, u1.min(ONE_BELOW), u2.min(ONE_BELOW)) {
+                let direct = self.direct(at, m, mt, refl, tables, &inc, beta, occluder, cx);
+                direct.add_to(weights, l, inv_n);
+            }
+        }
     }
 
     /// `(K_D <N,L> + K_S <V,R>^n) I_L S_L` for one light (classic), or its
