@@ -14,7 +14,8 @@
 //! Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs" (HPG 2017), §4.1:
 //! for every binary node and every i from 1 to 8, the least cost of its subtree laid
 //! out as at most i children of one wide node. A leaf holds up to four triangles (one
-//! 4-wide test), five to eight (two), or up to three spheres or cones (a test each);
+//! 4-wide test), five to eight (two), two or three plain spheres (one 4-wide test,
+//! a [`super::wide::SphereLeaf`]), or up to three other primitives (a test each);
 //! a leaf costs its tests, a wide node [`NODE_COST`], each weighted by its box's
 //! surface area. Each child's box is the exact union of its primitives' boxes.
 //!
@@ -59,11 +60,16 @@ fn fits(count: usize, triangles: usize) -> bool {
     count <= MAX_OTHERS || (count <= 2 * MAX_TRIANGLES && triangles == count)
 }
 
-/// What testing a leaf of `count` primitives, `triangles` of them triangles, costs:
-/// its 4-wide tests, or its primitive tests.
-fn tests(count: usize, triangles: usize) -> f32 {
+/// What testing a leaf of `count` primitives, `triangles` of them triangles and
+/// `balls` plain spheres, costs: its 4-wide tests (of triangles, or of two or three
+/// spheres), or its primitive tests. (Spheres costed one test each, as before
+/// 2026-12-17 night, kept mount's four glass spheres in leaves of their own, each
+/// tested by the scalar test through the walk's visitor.)
+fn tests(count: usize, triangles: usize, balls: usize) -> f32 {
     if triangles == count {
         count.div_ceil(MAX_TRIANGLES) as f32
+    } else if balls == count && count >= 2 {
+        1.0
     } else {
         count as f32
     }
@@ -86,6 +92,7 @@ pub fn collapse(
         return (out, order);
     }
     let is_triangle: Vec<bool> = (0..boxes.len()).map(|i| triangle(i).is_some()).collect();
+    let is_ball: Vec<bool> = (0..boxes.len()).map(|i| sphere(i).is_some()).collect();
     let prims_of = |i: usize| {
         let n = &nodes[i];
         &bvh.primitive_indices[n.first_index as usize..(n.first_index + n.prim_count) as usize]
@@ -103,22 +110,25 @@ pub fn collapse(
     }
     let mut count = vec![0usize; nodes.len()];
     let mut triangles = vec![0usize; nodes.len()];
+    let mut balls = vec![0usize; nodes.len()];
     let mut bounds = vec![EMPTY; nodes.len()];
     for &i in preorder.iter().rev() {
         if nodes[i].prim_count == 0 {
             let l = nodes[i].first_index as usize;
             count[i] = count[l] + count[l + 1];
             triangles[i] = triangles[l] + triangles[l + 1];
+            balls[i] = balls[l] + balls[l + 1];
             bounds[i] = union(bounds[l], bounds[l + 1]);
         } else {
             for &p in prims_of(i) {
                 count[i] += 1;
                 triangles[i] += usize::from(is_triangle[p as usize]);
+                balls[i] += usize::from(is_ball[p as usize]);
                 bounds[i] = union(bounds[i], boxes[p as usize]);
             }
         }
     }
-    let plan = Plan::new(bvh, &preorder, &count, &triangles, &bounds);
+    let plan = Plan::new(bvh, &preorder, &count, (&triangles, &balls), &bounds);
 
     // Wide nodes to fill: the binary node each starts from, and its index. The root
     // is one even when the whole tree fits in a leaf.
@@ -186,7 +196,13 @@ struct Plan {
 impl Plan {
     /// The plan for `bvh`; `preorder` lists its reachable nodes parents first, and
     /// `count`, `triangles` and `bounds` are by binary node.
-    fn new(bvh: &Bvh2, preorder: &[usize], count: &[usize], triangles: &[usize], bounds: &[Bounds]) -> Plan {
+    fn new(
+        bvh: &Bvh2,
+        preorder: &[usize],
+        count: &[usize],
+        (triangles, balls): (&[usize], &[usize]),
+        bounds: &[Bounds],
+    ) -> Plan {
         let nodes = &bvh.nodes;
         let n = nodes.len();
         let mut plan = Plan {
@@ -202,7 +218,7 @@ impl Plan {
             // (A binary leaf of more primitives than a leaf holds, which obvhs's PLOC
             // makes none of, becomes a node of leaves: costed as a leaf.)
             let leaf = if nodes[i].prim_count != 0 || fits(count[i], triangles[i]) {
-                tests(count[i], triangles[i]) * a
+                tests(count[i], triangles[i], balls[i]) * a
             } else {
                 f32::INFINITY
             };
@@ -414,7 +430,7 @@ mod tests {
 
     /// The surface-area cost of a wide tree as the collapse counts it: each node's
     /// box area times [`NODE_COST`], each leaf's times its tests.
-    fn wide_cost(bvh: &WideBvh, order: &[u32], triangle: &[bool]) -> f64 {
+    fn wide_cost(bvh: &WideBvh, order: &[u32], triangle: &[bool], ball: &[bool]) -> f64 {
         let mut node_boxes = vec![EMPTY; 1];
         let mut leaves = 0.0;
         bvh.children(|node, b, child| {
@@ -425,7 +441,8 @@ mod tests {
             if let Child::Triangles { first, count } | Child::Others { first, count } = child {
                 let ids = &order[first as usize..(first + count) as usize];
                 let t = ids.iter().filter(|&&i| triangle[i as usize]).count();
-                leaves += f64::from(tests(count as usize, t) * area(b));
+                let s = ids.iter().filter(|&&i| ball[i as usize]).count();
+                leaves += f64::from(tests(count as usize, t, s) * area(b));
             }
         });
         leaves + node_boxes.iter().map(|&b| f64::from(NODE_COST * area(b))).sum::<f64>()
@@ -434,7 +451,7 @@ mod tests {
     /// The least cost of any layout of `bvh2` into wide nodes, by trying them all:
     /// every set of at most eight nodes that covers a subtree's leaves once (a cut)
     /// as a wide node's children, each child a leaf or a wide node of its own.
-    fn cheapest(bvh2: &Bvh2, boxes: &[Bounds], triangle: &[bool]) -> f64 {
+    fn cheapest(bvh2: &Bvh2, boxes: &[Bounds], triangle: &[bool], ball: &[bool]) -> f64 {
         let nodes = &bvh2.nodes;
         let prims = |i: usize| -> Vec<u32> {
             let mut out = Vec::new();
@@ -455,7 +472,8 @@ mod tests {
         let leaf = |i: usize| {
             let p = prims(i);
             let t = p.iter().filter(|&&q| triangle[q as usize]).count();
-            (fits(p.len(), t) || nodes[i].prim_count != 0).then(|| f64::from(tests(p.len(), t)) * a(i))
+            let s = p.iter().filter(|&&q| ball[q as usize]).count();
+            (fits(p.len(), t) || nodes[i].prim_count != 0).then(|| f64::from(tests(p.len(), t, s)) * a(i))
         };
         fn cuts(nodes: &[obvhs::bvh2::node::Bvh2Node], i: usize) -> Vec<Vec<usize>> {
             let mut out = vec![vec![i]];
@@ -508,17 +526,33 @@ mod tests {
 
     #[test]
     fn the_collapse_is_the_cheapest_layout_of_the_binary_tree() {
-        for (side, spheres) in [(0, 1), (0, 3), (1, 2), (2, 0), (0, 9), (0, 13), (2, 6), (3, 0), (0, 17)] {
-            let (boxes, triangle) = scene(side, spheres);
+        // The last three: boxes packed 0.05 apart, as mount's glass spheres are, which
+        // leaves of two or three plain spheres suit.
+        let cases = [(0, 1), (0, 3), (1, 2), (2, 0), (0, 9), (0, 13), (2, 6), (3, 0), (0, 17)];
+        let packed = [(1, 4), (2, 6), (0, 11)];
+        for (k, (side, spheres)) in cases.into_iter().chain(packed).enumerate() {
+            let (mut boxes, triangle) = scene(side, spheres);
+            if k >= cases.len() {
+                for (j, b) in boxes.iter_mut().filter(|b| b.0.z > 0.0).enumerate() {
+                    let c = Vec3A::new(0.05 * j as f32, 0.5, 1.5);
+                    *b = (c - 0.3, c + 0.3);
+                }
+            }
             let bvh2 = binary(&boxes);
             let tri = |i: usize| triangle[i].then_some(([Vec3A::ZERO; 3], Vec3A::Z, 0, 0));
-            let (bvh, order) = collapse(&bvh2, &boxes, &tri, &|_| None);
-            let ours = wide_cost(&bvh, &order, &triangle);
-            let best = cheapest(&bvh2, &boxes, &triangle);
-            assert!(
-                (ours - best).abs() <= 1e-5 * best,
-                "{side}, {spheres}: the collapse costs {ours}, the cheapest layout {best}"
-            );
+            // The boxes above the grid as other primitives (a test each), then as
+            // plain spheres (two or three in one 4-wide test).
+            for plain in [false, true] {
+                let ball: Vec<bool> = triangle.iter().map(|t| plain && !t).collect();
+                let sphere = |i: usize| ball[i].then(|| ((boxes[i].0 + boxes[i].1) * 0.5, 0.3, 0, false));
+                let (bvh, order) = collapse(&bvh2, &boxes, &tri, &sphere);
+                let ours = wide_cost(&bvh, &order, &triangle, &ball);
+                let best = cheapest(&bvh2, &boxes, &triangle, &ball);
+                assert!(
+                    (ours - best).abs() <= 1e-5 * best,
+                    "{side}, {spheres}, plain spheres {plain}: the collapse costs {ours}, the cheapest layout {best}"
+                );
+            }
         }
     }
 
