@@ -62,9 +62,9 @@ fn fits(count: usize, triangles: usize) -> bool {
 
 /// What testing a leaf of `count` primitives, `triangles` of them triangles and
 /// `balls` plain spheres, costs: its 4-wide tests (of triangles, or of two or three
-/// spheres), or its primitive tests. (Spheres costed one test each, as before
-/// 2026-12-17 night, kept mount's four glass spheres in leaves of their own, each
-/// tested by the scalar test through the walk's visitor.)
+/// spheres), or its primitive tests. (Spheres costed one test each stayed in leaves
+/// of their own, such as mount's four glass spheres, which touch, each tested by the
+/// scalar test through the walk's visitor.)
 fn tests(count: usize, triangles: usize, balls: usize) -> f32 {
     if triangles == count {
         count.div_ceil(MAX_TRIANGLES) as f32
@@ -195,7 +195,7 @@ struct Plan {
 
 impl Plan {
     /// The plan for `bvh`; `preorder` lists its reachable nodes parents first, and
-    /// `count`, `triangles` and `bounds` are by binary node.
+    /// `count`, `triangles`, `balls` (plain spheres) and `bounds` are by binary node.
     fn new(
         bvh: &Bvh2,
         preorder: &[usize],

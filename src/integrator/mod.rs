@@ -191,7 +191,8 @@ impl<const N: usize> Direct<N> {
 /// What the light from one source at a shading point depends on besides the light
 /// itself: the point, its material and its tables, the reflectances (looked up by
 /// the first light that reaches the point), the light's tables and index, and the
-/// depth.
+/// depth. (One argument of [`Integrator::area_light`]: as separate arguments, with
+/// the tables looked up there, point-lit scenes ran 0.4–0.7% more instructions.)
 type Lit<'a, const N: usize> = (
     &'a Local<'a, N>,
     &'a Material,
