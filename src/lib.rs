@@ -34,3 +34,4 @@ pub mod settings;
 pub mod spectrum;
 pub mod stats;
 pub mod texture;
+pub mod workers;

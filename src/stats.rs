@@ -59,6 +59,10 @@ pub struct Report {
     pub total_seconds: f64,
     /// Every kind of ray per second of trace time.
     pub rays_per_second: f64,
+    /// The worker threads, and the CPUs they were pinned to, thread i to the i-th
+    /// (empty when they were left to the scheduler: src/workers.rs).
+    pub threads: usize,
+    pub pinned_cpus: Vec<usize>,
 }
 
 impl std::fmt::Display for Report {
@@ -99,6 +103,10 @@ impl std::fmt::Display for Report {
             "  time: input {:.3} s, setup {:.3} s, spectral setup {:.3} s, trace {:.3} s, total {:.3} s",
             self.input_seconds, self.setup_seconds, self.spectral_seconds, self.trace_seconds, self.total_seconds
         )?;
-        write!(f, "  {:.2} M rays/s", self.rays_per_second / 1e6)
+        writeln!(f, "  {:.2} M rays/s", self.rays_per_second / 1e6)?;
+        match self.pinned_cpus.as_slice() {
+            [] => write!(f, "  worker threads: {}, left to the scheduler", self.threads),
+            cpus => write!(f, "  worker threads: {}, pinned to CPUs {cpus:?}", self.threads),
+        }
     }
 }

@@ -86,6 +86,30 @@ fn thread_count_does_not_change_a_single_bit() {
         files.push(std::fs::read(out).unwrap());
     }
     assert_eq!(files[0], files[1]);
+    // One thread per usable CPU (the default): pinned, each to its own
+    // (src/workers.rs), or left to the scheduler with --no-pin; the same bits.
+    let usable = snell::workers::usable_cpus();
+    for (flag, pinned) in [(None, usable.clone()), (Some("--no-pin"), Vec::new())] {
+        let (out, stats) = (dir.path().join("all.exr"), dir.path().join("stats.json"));
+        let mut args = vec![
+            "--width",
+            "96",
+            "--height",
+            "72",
+            "--stats-json",
+            stats.to_str().unwrap(),
+        ];
+        args.extend(flag);
+        let o = render_to(&scene, &out, &args, dir.path());
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(std::fs::read(&out).unwrap(), files[0], "{flag:?}");
+        let stats: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+        let cpus: Vec<usize> = serde_json::from_value(stats["pinned_cpus"].clone()).unwrap();
+        assert_eq!(cpus, pinned, "{flag:?}");
+        if usable.is_empty() {
+            eprintln!("(this system does not say which CPUs a process may use: nothing is pinned)");
+        }
+    }
     // And a different seed does change it: the check can fail.
     let out = dir.path().join("seed.exr");
     let o = render_to(

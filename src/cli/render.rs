@@ -44,6 +44,10 @@ pub struct RenderArgs {
     /// Worker threads, 1 to 1024 [default: all cores]. The image does not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_THREADS as i64))]
     pub threads: Option<u32>,
+    /// Leave the worker threads to the scheduler. By default, a render with one
+    /// thread per CPU it may use pins each thread to a CPU of its own.
+    #[arg(long)]
+    pub no_pin: bool,
     /// Output colour space [default: srgb, linear Rec.709 primaries].
     #[arg(long, value_enum)]
     pub colour_space: Option<ColourSpace>,
@@ -299,11 +303,9 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
     // Trace, on the requested number of threads
     // The recursion takes stack in proportion to the depth.
     let stack = (1 << 20) + STACK_PER_DEPTH * settings.max_depth.min(MAX_DEPTH) as usize;
-    let mut pool = rayon::ThreadPoolBuilder::new().stack_size(stack);
-    if let Some(n) = args.threads {
-        pool = pool.num_threads(n as usize);
-    }
-    let pool = pool.build().context("cannot start worker threads")?;
+    let workers = crate::workers::workers(args.threads.map(|n| n as usize), stack, !args.no_pin)
+        .context("cannot start worker threads")?;
+    let pool = &workers.pool;
     let mut info = ImageInfo::new(&scene, &settings);
     info.alpha_is_coverage = film_options.transparent_background || scene.background.is_zero();
     info.colour_space = args.colour_space.unwrap_or_default();
@@ -413,6 +415,8 @@ pub fn run(args: &RenderArgs, builtin: Option<&str>) -> Result<()> {
         total_seconds: (scene.times.input + scene.times.setup + rendered.spectral_time + rendered.trace_time)
             .as_secs_f64(),
         rays_per_second: rendered.counts.total() as f64 / rendered.trace_time.as_secs_f64().max(1e-9),
+        threads: pool.current_num_threads(),
+        pinned_cpus: workers.cpus.clone(),
     };
     if let Some(path) = &args.stats_json {
         let text = serde_json::to_string_pretty(&report)? + "\n";
