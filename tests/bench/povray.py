@@ -225,7 +225,8 @@ def main():
         f"- POV-Ray: {pov_version}",
         "- Settings for both: the scene's resolution (512×512; jacks 256×256), no antialiasing, max trace depth 5, no adaptive "
         "cutoff, 2 threads. snell: `--spd` (513×513 corner rays, classic shading, "
-        "32 wavelengths); POV-Ray: one ray per pixel (`-A +WT2`, `max_trace_level 5`, "
+        "32 wavelengths; on a machine of two CPUs its two workers are pinned, one to each, "
+        "src/workers.rs); POV-Ray: one ray per pixel (`-A +WT2`, `max_trace_level 5`, "
         "`adc_bailout 0`), scene from `snell pov`.",
         "- Parse is reading the scene plus building the acceleration structure (POV-Ray: "
         "parse plus bounding time). Total is the wall-clock time of the whole process, "
