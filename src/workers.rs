@@ -2,10 +2,10 @@
 //! when the pool has exactly one thread per CPU the process may run on.
 //!
 //! Why pin. A worker that waits for work sleeps, and is woken when another pushes
-//! some. Linux places a woken thread on an idle CPU when it sees one, but in a
-//! virtual machine an idle CPU is halted and reads as preempted, so the woken worker
-//! may be queued behind the busy thread that woke it, until the next load balancing
-//! moves it: a few milliseconds, most of a short render. On the benchmark machine (a
+//! some. Linux places a woken thread on an idle CPU when it sees one; in a virtual
+//! machine, where an idle CPU is halted and likely reads as preempted, the woken
+//! worker can be queued behind the busy thread that woke it until the next load
+//! balancing moves it: a few milliseconds, most of a short render. On the benchmark machine (a
 //! KVM guest, 2 CPUs) the second worker of an unpinned pool started 1.5–4.7 ms late
 //! in about one render in five, and a pinned pool started both within 0.1 ms
 //! (docs/benchmarks.md, "Worker threads pinned to CPUs").

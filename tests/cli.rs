@@ -106,9 +106,9 @@ fn thread_count_does_not_change_a_single_bit() {
         let stats: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
         let cpus: Vec<usize> = serde_json::from_value(stats["pinned_cpus"].clone()).unwrap();
         assert_eq!(cpus, pinned, "{flag:?}");
-        if usable.is_empty() {
-            eprintln!("(this system does not say which CPUs a process may use: nothing is pinned)");
-        }
+    }
+    if usable.is_empty() {
+        eprintln!("(this system does not say which CPUs a process may use: nothing is pinned)");
     }
     // And a different seed does change it: the check can fail.
     let out = dir.path().join("seed.exr");
